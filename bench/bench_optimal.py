@@ -62,7 +62,7 @@ def run(quick: bool = False) -> str:
     sizes = [("sydney-cbd x50", None), ("synthetic 1k", 1000), ("synthetic 10k", 10_000)]
     if not quick:
         sizes.append(("synthetic 100k", 100_000))
-    rows, setup_rows, batch_rows = [], [], []
+    rows, setup_rows, batch_rows, thread_rows = [], [], [], []
     for label, n in sizes:
         t = time.perf_counter()
         net = load_network().scaled(50) if n is None else synthetic_network(n, 5)
@@ -89,7 +89,7 @@ def run(quick: bool = False) -> str:
                 elif n <= 10_000:
                     count = 10
                 else:
-                    count = 6 if (max_km or charging == "full") else 2
+                    count = 12 if charging == "full" else (6 if max_km else 4)
                 if quick:
                     count = min(count, 6)
                 reqs = random_requests(net, count, seed=7, max_km=max_km)
@@ -123,8 +123,19 @@ def run(quick: bool = False) -> str:
                              _ratio(prev_ms, ms[: len(prev_ms)]),
                              f"{same}/{len(prev_reqs) - prev_over}",
                              float(np.median(dij_ms)), _ratio(dij_ms, ms)])
-        if n == 10_000:
-            reqs = random_requests(net, 8 if quick else 24, seed=11)
+        if n is not None and n >= 100_000:
+            # the potentials' two whole-network searches on one thread and on every core
+            reqs = random_requests(net, 12, seed=7)
+            one, every = get_planner("optimal", threads=1), get_planner("optimal")
+            t1, tn = [], []
+            for r in reqs:
+                t1.append(one.plan(ctx, r).compute_ms)
+                tn.append(every.plan(ctx, r).compute_ms)
+            thread_rows.append([label, len(reqs), available_workers(), float(np.median(t1)),
+                                float(np.median(tn)), _ratio(t1, tn)])
+        if n is not None and n >= 10_000:
+            count = 12 if n >= 100_000 else 240
+            reqs = random_requests(net, min(count, 12) if quick else count, seed=11)
             planner = get_planner("optimal")
             t = time.perf_counter()
             seq = [planner.plan(ctx, r) for r in reqs]
@@ -145,6 +156,10 @@ def run(quick: bool = False) -> str:
     out += table(["network", "trips", "charging", "requests", "delivered", "over budget",
                   "median ms", "p90 ms", "previous: n, median ms", "previous/new",
                   "same time", "dijkstra ms", "dijkstra/new"], rows)
+    out += ("\n\npotentials' whole-network searches on one thread vs every core (optimal, "
+            "charge to full, random trips; same requests, alternating) [ms]\n")
+    out += table(["network", "requests", "cores", "1 thread median", "every core median",
+                  "1 thread / every core"], thread_rows)
     out += ("\n\nbatch planning (optimal, charge to full, random trips, no reservations): "
             "one process vs plan_batch\n")
     out += table(["network", "requests", "workers", "sequential s", "plan_batch s",

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -71,3 +73,26 @@ def test_a_failing_worker_is_reported(sydney, m200) -> None:
     ctx = Context(sydney, m200)
     with pytest.raises(RuntimeError, match="boom in the worker"):
         plan_batch(Broken(), ctx, _requests(sydney, 4, seed=2), workers=2)
+
+
+class _CoreProbe:
+    """A planner that answers with the cores its process may run on (in ``extra``)."""
+
+    name = "core-probe"
+
+    def plan(self, ctx: Context, request: Request):
+        from skyroute.model.evaluate import unsuccessful
+        from skyroute.planners.batch import available_workers
+
+        plan = unsuccessful(request, self.name, "probe")
+        plan.extra["cores"] = available_workers()
+        return plan
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="needs two cores to pin workers")
+def test_each_worker_runs_on_one_core(sydney, m200) -> None:
+    """Workers are pinned to one core each, so a planner that threads by the cores it may use
+    (``optimal``'s potentials) starts one thread per worker."""
+    ctx = Context(sydney, m200)
+    plans = plan_batch(_CoreProbe(), ctx, _requests(sydney, 6, seed=2), workers=2, chunk=1)
+    assert [p.extra["cores"] for p in plans] == [1] * 6

@@ -121,3 +121,34 @@ def test_instances_need_stops_and_the_previous_engine_finishes_some() -> None:
         except SearchBudgetExceeded:
             pass
     assert finished >= 4
+
+
+def test_potentials_on_threads_equal_those_on_one(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The potentials' whole-network searches give the same arrays on two threads as on one
+    (the threshold is lowered so that a 1,000-station network takes the threaded path)."""
+    from skyroute.planners import _potentials
+
+    ctx, req = _instance(0)
+    dst = ctx.network.index(req.destination)
+    prices = _potentials.reversed_prices(ctx, req)
+    one = _potentials.stop_potentials(ctx, req, dst, prices, threads=1)
+    monkeypatch.setattr(_potentials, "PARALLEL_MIN_STATIONS", 0)
+    calls: list[int] = []
+    real_pool = _potentials.ThreadPoolExecutor
+
+    def counting_pool(max_workers: int) -> object:
+        calls.append(max_workers)
+        return real_pool(max_workers=max_workers)
+
+    monkeypatch.setattr(_potentials, "ThreadPoolExecutor", counting_pool)
+    two = _potentials.stop_potentials(ctx, req, dst, prices, threads=2)
+    assert calls == [2]
+    for field in dataclasses.fields(one):
+        np.testing.assert_array_equal(getattr(one, field.name), getattr(two, field.name))
+    assert np.isfinite(one.charge_s).sum() > 100
+    assert (one.batteries >= 2).sum() > 100
+
+
+def test_threads_is_checked() -> None:
+    with pytest.raises(ValueError, match="threads: got 0, expected None or an integer >= 1"):
+        get_planner("optimal", threads=0)

@@ -25,8 +25,8 @@ from skyroute.planners._pad_kernels import earliest_start, flatten
 from skyroute.planners._potentials import reversed_prices, stop_potentials
 
 LANDED, STOP, GOAL, DEAD = 1, 2, 4, 8
-C_CAP, C_RESERVE, C_TAKEOFF, C_LANDING, C_FULL, C_SEC_PER_SOC, C_SOC_TOL, C_PER_BATTERY = range(8)
-P_TIME, P_ENERGY, P_CHARGE, P_STOPS, P_BATTERIES, P_FIRST_J = range(6)
+C_CAP, C_RESERVE, C_TAKEOFF, C_LANDING, C_FULL, C_SEC_PER_SOC, C_SOC_TOL = range(7)
+P_TIME, P_ENERGY, P_CHARGE, P_BATTERIES, P_FIRST_J = range(5)
 
 
 @njit(cache=True)
@@ -51,11 +51,9 @@ def _key(v: int, t: float, s: float, landed: bool, c: np.ndarray, pot: np.ndarra
     direct = np.inf
     if s - tk - pot[v, P_ENERGY] >= reserve - soc_tol:
         direct = pot[v, P_TIME]
-    # at least one more stop: its charge to full, then B or K from there
+    # at least one more stop: its charge to full, then B from there
     first = full_soc - s + tk + landing_j / cap
     via_b = sec_per_soc * first + pot[v, P_CHARGE]
-    spend = max(0.0, s - reserve + soc_tol - tk - landing_j / cap)
-    via_k = sec_per_soc * (first - c[C_PER_BATTERY] * spend) + pot[v, P_STOPS]
     if s - tk <= full_soc - takeoff_j / cap:
         # no more charge than a full landed battery: at least batteries - 1 stops, one
         # more if this charge cannot even fly the least first battery
@@ -63,7 +61,7 @@ def _key(v: int, t: float, s: float, landed: bool, c: np.ndarray, pot: np.ndarra
         if (s - reserve + soc_tol - tk) * cap < pot[v, P_FIRST_J] * (1.0 - 1e-9):
             more += 1.0
         via_b += sec_per_soc * (takeoff_j + landing_j) / cap * max(0.0, more)
-    bound: float = min(direct, max(via_b, via_k))
+    bound: float = min(direct, via_b)
     return t + bound
 
 
@@ -272,12 +270,16 @@ def search(
     src: int,
     dst: int,
     max_expansions: int | None = None,
+    threads: int = 1,
 ) -> tuple[list[int], dict[int, float], float] | None:
-    """Run the compiled search; ``(route, stops, label arrival time)`` or None."""
+    """Run the compiled search; ``(route, stops, label arrival time)`` or None.
+
+    ``threads``: threads for the potentials (see ``_potentials.stop_potentials``).
+    """
     net, drone = ctx.network, ctx.drone
     seg = net.segments
     prices = reversed_prices(ctx, request)
-    pot = stop_potentials(ctx, request, dst, prices)
+    pot = stop_potentials(ctx, request, dst, prices, threads)
     pad_base, iv_ptr, iv_start, iv_end = flatten(ctx.pads)
     ch = drone.charging
     exp_tau = 0.0 if isinstance(ch, LinearCharging) else ch.min_seconds_per_soc
@@ -303,7 +305,6 @@ def search(
                 ch.full_soc,
                 ch.min_seconds_per_soc,
                 SOC_TOLERANCE,
-                pot.per_battery,
             ]
         ),
         exp_tau,
@@ -312,7 +313,6 @@ def search(
                 pot.time_s,
                 pot.energy_soc,
                 pot.charge_s,
-                pot.stops_s,
                 pot.batteries.astype(np.float64),
                 pot.first_battery_j,
             ]

@@ -511,8 +511,12 @@ def search(
     dst: int,
     charging: Charging,
     max_expansions: int | None = None,
+    threads: int = 1,
 ) -> tuple[list[int], dict[int, float], float] | None:
-    """Run the compiled search; ``(route, stops, label arrival time)`` or None."""
+    """Run the compiled search; ``(route, stops, label arrival time)`` or None.
+
+    ``threads`` is passed to the potentials of the search specialised to charging to full.
+    """
     net, drone = ctx.network, ctx.drone
     per_m = least_energy_per_metre(ctx, request)
     straight_m = net.straight_line_m(src, dst)
@@ -522,7 +526,7 @@ def search(
         # A stop is unavoidable: the search specialised to charging to full, exact potentials.
         from skyroute.planners import _full_numba
 
-        return _full_numba.search(ctx, request, src, dst, max_expansions)
+        return _full_numba.search(ctx, request, src, dst, max_expansions, threads)
     seg = net.segments
     params, lazy = _params(ctx, request)
     cached = ctx.cached_prices(request.payload_kg, request.release_s)
@@ -640,6 +644,10 @@ def warm_up() -> None:
         ctx = Context(net.scaled(scale), get_drone("m100"))
         for mode in modes:
             search(ctx, req, ids[0], ids[-1], mode)
+    # the search specialised to charging to full (used from SPECIALISED_MIN_STATIONS up)
+    from skyroute.planners import _full_numba
+
+    _full_numba.search(ctx, req, ids[0], ids[-1])
     pad_base, iv_ptr, iv_start, iv_end = flatten(ctx.pads)
     stations = np.array(ids[:2], dtype=np.int64)
     earliest_starts(

@@ -8,8 +8,7 @@ destination, on the segment prices of one payload and wind (see ``docs/optimal.m
 * ``time``: least flight time to the destination through stations within one battery of it;
 * ``charge``: least ``flight time + charging time of the energy`` to a station from which one
   battery reaches the destination, plus that last flight's least time (``B``);
-* ``stops``: the same with the energy weighted up by the take-off and landing that every
-  further full battery needs (``K``).
+* ``batteries``: the least number of full batteries to the destination (``N``).
 
 Every quantity ignores pad waits and relaxes the battery, so none overestimates. The
 Dijkstra uses an indexed binary heap on flat arrays; the reversed prices are cached in the
@@ -19,6 +18,8 @@ context per payload and wind.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,6 +31,9 @@ from skyroute.model.request import Request
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
+
+PARALLEL_MIN_STATIONS = 20_000
+"""Below this many stations the potentials are computed on one thread."""
 
 SHRINK = 1.0 - 1e-9
 """Every potential is multiplied by this so rounding in sums can never make it exceed the
@@ -72,7 +76,7 @@ def _sift_down(heap: np.ndarray, pos: np.ndarray, key: np.ndarray, i: int, size:
     pos[node] = i
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def backward_dijkstra(
     in_ptr: np.ndarray,
     src_in: np.ndarray,
@@ -130,7 +134,7 @@ def backward_dijkstra(
                 _sift_up(heap, pos, dist, pos[u])
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def battery_count(
     in_ptr: np.ndarray,
     src_in: np.ndarray,
@@ -208,11 +212,8 @@ class ReversedPrices:
         Reversed adjacency: ``src_in[in_ptr[v]:in_ptr[v + 1]]`` fly into ``v``.
     time_in, energy_in
         ``time_s`` and ``energy_j`` in that order.
-    charge_in, stops_in
-        The weights of ``B`` and ``K`` in that order: flight time plus charging time of the
-        energy (weighted by ``1 + per_battery`` for ``K``) [s].
-    per_battery
-        Take-off and landing energy over the segment energy one full battery can spend.
+    charge_in
+        The weight of ``B`` in that order: flight time plus charging time of the energy [s].
     """
 
     time_s: FloatArray
@@ -222,8 +223,6 @@ class ReversedPrices:
     time_in: FloatArray
     energy_in: FloatArray
     charge_in: FloatArray
-    stops_in: FloatArray
-    per_battery: float
 
 
 def reversed_prices(ctx: Context, request: Request) -> ReversedPrices:
@@ -238,13 +237,7 @@ def reversed_prices(ctx: Context, request: Request) -> ReversedPrices:
         prices = ctx.prices(request.payload_kg, request.release_s)
         net, drone = ctx.network, ctx.drone
         in_ptr, order = net.incoming
-        cap, reserve = drone.capacity_j, drone.reserve_fraction
-        spendable = (
-            (drone.charging.full_soc - reserve + SOC_TOLERANCE) * cap
-            - drone.takeoff_j
-            - drone.landing_j
-        )
-        per_battery = (drone.takeoff_j + drone.landing_j) / spendable if spendable > 0 else 0.0
+        cap = drone.capacity_j
         time_in = np.ascontiguousarray(prices.time_s[order])
         energy_in = np.ascontiguousarray(prices.energy_j[order])
         per_soc = drone.charging.min_seconds_per_soc / cap
@@ -256,8 +249,6 @@ def reversed_prices(ctx: Context, request: Request) -> ReversedPrices:
             time_in,
             energy_in,
             time_in + energy_in * per_soc,
-            time_in + energy_in * (per_soc * (1.0 + per_battery)),
-            per_battery,
         )
 
     found: ReversedPrices = ctx.memo(key, compute)
@@ -279,10 +270,6 @@ class StopPotentials:
     charge_s
         ``B``: least flight plus charging time to a pad station from which one full battery
         reaches the destination, plus that last flight's least time [s].
-    stops_s
-        ``K``: the same with the energy weighted by ``1 + per_battery`` [s].
-    per_battery
-        Take-off and landing energy over the energy one full battery can spend on segments.
     batteries
         Least number of full batteries from the station to the destination.
     first_battery_j
@@ -292,19 +279,19 @@ class StopPotentials:
     time_s: FloatArray
     energy_soc: FloatArray
     charge_s: FloatArray
-    stops_s: FloatArray
-    per_battery: float
     batteries: IntArray
     first_battery_j: FloatArray
 
 
 def stop_potentials(
-    ctx: Context, request: Request, dst: int, prices: ReversedPrices
+    ctx: Context, request: Request, dst: int, prices: ReversedPrices, threads: int = 1
 ) -> StopPotentials:
-    """The four backward searches of the module docstring, for charging to full.
+    """The backward searches of the module docstring, for charging to full.
 
     ``charge_s`` and ``stops_s`` bound the time after the next stop; the engine combines
-    them with the charge that stop needs (see ``docs/optimal.md``).
+    them with the charge that stop needs (see ``docs/optimal.md``). With ``threads > 1`` and
+    at least ``PARALLEL_MIN_STATIONS`` stations, the two whole-network searches (``charge`` and
+    the battery count) run on that many threads (the results do not depend on it).
     """
     net, drone = ctx.network, ctx.drone
     cap, reserve = drone.capacity_j, drone.reserve_fraction
@@ -329,24 +316,39 @@ def stop_potentials(
     last = np.where((net.pads > 0) & one_battery, time, np.inf)
     last[dst] = np.inf
     charge = last.copy()
-    backward_dijkstra(prices.in_ptr, prices.src_in, prices.charge_in, charge, everywhere, np.inf)
-    stops = last.copy()
-    backward_dijkstra(prices.in_ptr, prices.src_in, prices.stops_in, stops, everywhere, np.inf)
-    batteries, first = battery_count(
-        prices.in_ptr,
-        prices.src_in,
-        prices.energy_in,
-        dst,
-        drone.landing_j,
-        drone.takeoff_j,
-        (full - reserve) * cap * (1.0 + 1e-9) + SOC_TOLERANCE * cap,
-    )
+    counted: list[tuple[IntArray, FloatArray]] = []
+    # Two independent whole-network searches; the kernels release the GIL, so on a large
+    # network they run on separate cores (below PARALLEL_MIN_STATIONS threads cost more than
+    # they save).
+    searches: list[Callable[[], object]] = [
+        lambda: backward_dijkstra(
+            prices.in_ptr, prices.src_in, prices.charge_in, charge, everywhere, np.inf
+        ),
+        lambda: counted.append(
+            battery_count(
+                prices.in_ptr,
+                prices.src_in,
+                prices.energy_in,
+                dst,
+                drone.landing_j,
+                drone.takeoff_j,
+                (full - reserve) * cap * (1.0 + 1e-9) + SOC_TOLERANCE * cap,
+            )
+        ),
+    ]
+    threads = min(threads, len(searches)) if n >= PARALLEL_MIN_STATIONS else 1
+    if threads > 1:
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            for future in [pool.submit(run) for run in searches]:
+                future.result()
+    else:
+        for run in searches:
+            run()
+    batteries, first = counted[0]
     return StopPotentials(
         time * SHRINK,
         energy / cap * SHRINK,
         charge * SHRINK,
-        stops * SHRINK,
-        prices.per_battery,
         batteries,
         first,
     )

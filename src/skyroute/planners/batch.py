@@ -4,8 +4,8 @@
 committing nothing (the requests do not see each other's stops), and returns the plans in the
 order of the requests. Worker processes are forked from the caller, so the context (network,
 calendar, price caches and compiled kernels) is shared copy-on-write and never pickled; only
-request indices go out and plans come back. Where ``fork`` is not available the requests are
-planned in this process.
+request indices go out and plans come back. Each worker is pinned to a core of its own when
+there are enough. Where ``fork`` is not available the requests are planned in this process.
 """
 
 from __future__ import annotations
@@ -38,9 +38,16 @@ def _work(
     requests: Sequence[Request],
     todo: Any,
     conn: Connection,
+    core: int | None,
 ) -> None:
-    """Worker loop: take chunks of indices until the sentinel, send back (index, plan)."""
+    """Worker loop: take chunks of indices until the sentinel, send back (index, plan).
+
+    ``core``: the one core this worker runs on (so that a planner which threads by the cores
+    it may use, such as ``optimal``, does not start more threads than there are cores).
+    """
     try:
+        if core is not None and hasattr(os, "sched_setaffinity"):
+            os.sched_setaffinity(0, {core})
         while True:
             chunk = todo.get()
             if chunk is None:
@@ -98,9 +105,13 @@ def plan_batch(
     for _ in range(workers):
         todo.put(None)
     pipes, procs = [], []
-    for _ in range(workers):
+    cores = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+    for i in range(workers):
         recv, send = mp.Pipe(duplex=False)
-        proc = mp.Process(target=_work, args=(planner, ctx, requests, todo, send), daemon=True)
+        core = cores[i] if len(cores) >= workers else None
+        proc = mp.Process(
+            target=_work, args=(planner, ctx, requests, todo, send, core), daemon=True
+        )
         proc.start()
         send.close()
         pipes.append(recv)

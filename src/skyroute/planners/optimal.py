@@ -51,6 +51,7 @@ from skyroute.planners._bounds import (
 )
 from skyroute.planners._exactness import proven_optimal
 from skyroute.planners.base import timed_planner
+from skyroute.planners.batch import available_workers
 
 FloatArray = NDArray[np.float64]
 Engine = Literal["auto", "python", "numba"]
@@ -343,11 +344,16 @@ class OptimalPlanner:
     max_expansions
         Give up (unsuccessful, reason ``search budget``) after this many label expansions;
         None (default) searches until optimality is proven.
+    threads
+        Threads for the potentials of trips that need a stop on large networks (see
+        ``docs/optimal.md``); None (default) uses every core this process may run on. The
+        plan does not depend on it.
     """
 
     charging: Charging = "full"
     engine: Engine = "auto"
     max_expansions: int | None = None
+    threads: int | None = None
     name: str = "optimal"
 
     def __post_init__(self) -> None:
@@ -360,6 +366,10 @@ class OptimalPlanner:
         if self.max_expansions is not None and self.max_expansions < 1:
             raise ValidationError(
                 f"max_expansions: got {self.max_expansions!r}, expected None or an integer >= 1"
+            )
+        if self.threads is not None and self.threads < 1:
+            raise ValidationError(
+                f"threads: got {self.threads!r}, expected None or an integer >= 1"
             )
 
     def plan(self, ctx: Context, request: Request) -> Plan:
@@ -378,8 +388,9 @@ class OptimalPlanner:
             if engine == "numba":
                 from skyroute.planners import _optimal_numba
 
+                threads = self.threads or available_workers()
                 found = _optimal_numba.search(
-                    ctx, request, src, dst, self.charging, self.max_expansions
+                    ctx, request, src, dst, self.charging, self.max_expansions, threads
                 )
             else:
                 found = search_python(ctx, request, src, dst, self.charging, self.max_expansions)
