@@ -41,8 +41,8 @@ planners -> model; flight data -> model)."""
 MAX_LINES = 550
 """No module grows past this many lines (the aim is about 500)."""
 
-TOO_LONG_FOR_NOW = {"skyroute.planners._optimal_numba"}
-"""Known exceptions: the compiled search engine is one numba kernel with its helpers."""
+TOO_LONG_FOR_NOW: set[str] = set()
+"""Known exceptions (none at present)."""
 
 
 def module_name(path: Path) -> str:

@@ -11,7 +11,8 @@ from skyroute.model.pricing import price_segments
 from skyroute.model.request import Request
 from skyroute.model.synthetic import synthetic_network
 from skyroute.model.wind import ConstantWind
-from skyroute.planners._optimal_numba import _params, _price
+from skyroute.planners._lazy_prices import lazy_params as _params
+from skyroute.planners._lazy_prices import price_segment as _price
 from skyroute.planners._pad_kernels import earliest_starts
 
 
