@@ -94,6 +94,46 @@ def wind_options(f: Any) -> Any:
     )(f)
 
 
+def wind_file_option(f: Any) -> Any:
+    """``--wind-file``: a piecewise-constant wind series instead of a constant wind."""
+    return click.option(
+        "--wind-file",
+        default=None,
+        metavar="FILE.csv",
+        help="Piecewise-constant wind series (time_s or time, speed_mps, from_deg).",
+    )(f)
+
+
+def planner_tuning_options(f: Any) -> Any:
+    """``--charging`` (optimal) and ``--k`` (exhaustive)."""
+    from skyroute.model.bounds import MAX_TOP_K
+
+    f = click.option(
+        "--k",
+        "top_k",
+        type=click.IntRange(1, MAX_TOP_K),
+        default=100,
+        show_default=True,
+        help="Paths examined by the exhaustive planner.",
+    )(f)
+    return click.option(
+        "--charging",
+        type=click.Choice(["full", "partial"]),
+        default="full",
+        show_default=True,
+        help="Charging policy of the optimal planner.",
+    )(f)
+
+
+def planner_tuning(name: str, charging: str, top_k: int) -> dict[str, Any]:
+    """The options of :func:`planner_tuning_options` that planner ``name`` takes."""
+    if name == "exhaustive":
+        return {"k": top_k}
+    if name == "optimal":
+        return {"charging": charging}
+    return {}
+
+
 def drone_options(f: Any) -> Any:
     """``--drone``, ``--energy-model`` and ``--distance-scale``."""
     f = click.option(

@@ -10,6 +10,7 @@ import click
 
 from skyroute.cli._errors import ErrorGroup
 from skyroute.cli._errors import run as run_cli
+from skyroute.cli.batch import batch_cmd
 from skyroute.cli.crosscheck import crosscheck
 from skyroute.cli.energy import energy
 from skyroute.cli.energy_table import table_command
@@ -37,6 +38,7 @@ def main() -> None:
 
 main.add_command(network)
 main.add_command(plan_cmd)
+main.add_command(batch_cmd)
 main.add_command(experiment_cmd)
 energy.add_command(table_command)
 main.add_command(energy)

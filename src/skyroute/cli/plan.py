@@ -20,11 +20,14 @@ from skyroute.cli._options import (
     network_option,
     output_file,
     overwrite_option,
+    planner_tuning,
+    planner_tuning_options,
     resolve_wind,
+    wind_file_option,
     wind_options,
 )
 from skyroute.cli._types import Finite
-from skyroute.model.bounds import MAX_ALL_PAIRS_STATIONS, MAX_TIME_S, MAX_TOP_K
+from skyroute.model.bounds import MAX_ALL_PAIRS_STATIONS, MAX_TIME_S
 
 
 def read_outlines(path: str) -> dict[str, Any]:
@@ -66,30 +69,11 @@ def _fmt_time(seconds: float) -> str:
     help=f"Release time [s] (0 to {MAX_TIME_S:g}).",
 )
 @wind_options
-@click.option(
-    "--wind-file",
-    default=None,
-    metavar="FILE.csv",
-    help="Piecewise-constant wind series (time_s or time, speed_mps, from_deg).",
-)
+@wind_file_option
 @click.option(
     "--planner", "planner_name", default="all", show_default=True, help="Planner name, or 'all'."
 )
-@click.option(
-    "--charging",
-    type=click.Choice(["full", "partial"]),
-    default="full",
-    show_default=True,
-    help="Charging policy of the optimal planner.",
-)
-@click.option(
-    "--k",
-    "top_k",
-    type=click.IntRange(1, MAX_TOP_K),
-    default=100,
-    show_default=True,
-    help="Paths examined by the exhaustive planner.",
-)
+@planner_tuning_options
 @click.option(
     "--success-probability",
     type=float,
@@ -168,12 +152,7 @@ def plan_cmd(
     with _progress(len(names)) as step:
         for name in names:
             step(name)
-            options: dict[str, Any] = {}
-            if name == "exhaustive":
-                options["k"] = top_k
-            if name == "optimal":
-                options["charging"] = charging
-            planner = get_planner(name, **options)
+            planner = get_planner(name, **planner_tuning(name, charging, top_k))
             if success_probability is None:
                 plans.append(planner.plan(ctx, request))
             else:
