@@ -1,8 +1,10 @@
 """A readable simulator and brute-force enumerators, written from docs/model.md alone.
 
 Nothing here uses ``skyroute.model.evaluate`` or ``skyroute.planners``; only the shared low-level
-pieces (network arrays, :func:`skyroute.model.pricing.price_segments`, the drone, charging and wind
-models, and the raw busy intervals of the pad calendar).
+pieces (network arrays, the drone's parameters, charging and wind models, and the raw busy
+intervals of the pad calendar). Segments of Liu-model drones are priced with the equations of
+``oracle/physics.py`` (written out in scalar math, not the library's pricing); other energy
+models with their own :func:`skyroute.model.pricing.price_segments`.
 
 Semantics implemented (docs/model.md):
 
@@ -28,6 +30,7 @@ from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal, NamedTuple
 
+from oracle.physics import liu_coefficients, price_leg
 from skyroute.model.charging import ExponentialCharging, LinearCharging
 from skyroute.model.pricing import price_segments
 from skyroute.model.wind import ConstantWind, WindSeries
@@ -141,9 +144,22 @@ class Model:
         """(time_s, energy_j) of every segment under one wind (cruise + climb energy)."""
         key = (float(speed), float(from_deg))
         if key not in self._cache:
-            p = price_segments(self.drone, self.net.length_m, self.net.segments.heading_rad,
-                               self.net.segments.climb_m, self.payload, key[0], key[1])
-            self._cache[key] = ([float(x) for x in p.time_s], [float(x) for x in p.energy_j])
+            seg = self.net.segments
+            if liu_coefficients(self.drone) is None:
+                # another energy model: its own pricing (checked in its own tests)
+                p = price_segments(self.drone, self.net.length_m, seg.heading_rad, seg.climb_m,
+                                   self.payload, key[0], key[1])
+                self._cache[key] = ([float(x) for x in p.time_s], [float(x) for x in p.energy_j])
+            else:
+                # the Liu model: the equations as physics.py writes them out, segment by segment
+                times, energies = [], []
+                for length, heading, climb in zip(self.net.length_m, seg.heading_rad,
+                                                  seg.climb_m, strict=True):
+                    priced = price_leg(self.drone, float(length), float(heading), float(climb),
+                                       self.payload, key[0], key[1])
+                    times.append(math.inf if priced is None else priced[0])
+                    energies.append(math.inf if priced is None else priced[1])
+                self._cache[key] = (times, energies)
         return self._cache[key]
 
     def prices_at(self, t_s: float) -> tuple[list[float], list[float]]:
