@@ -12,6 +12,25 @@ from skyroute.model.geo import LocalProjection
 from skyroute.model.network import Network
 
 
+def pytest_terminal_summary(
+    terminalreporter: pytest.TerminalReporter, config: pytest.Config
+) -> None:
+    """Name the seed of the shuffled test order at the end of the run, also under ``-q``.
+
+    pytest-randomly prints it only in the header, which ``-q`` hides; a failure that depends
+    on the order is replayed with this seed.
+    """
+    if not config.pluginmanager.hasplugin("randomly"):
+        return
+    seed = config.getoption("randomly_seed")
+    if config.getoption("randomly_reorganize"):
+        terminalreporter.write_line(
+            f"test order: shuffled by pytest-randomly; replay it with --randomly-seed={seed}"
+        )
+    else:
+        terminalreporter.write_line(f"test order: not shuffled (random seeds: {seed})")
+
+
 @pytest.fixture(scope="session")
 def sydney() -> Network:
     return load_network()
