@@ -151,6 +151,75 @@ def test_unknown_embedded_name_lists_the_embedded_ones(capsys) -> None:
     assert "sydney-cbd" in line
 
 
+# ----------------------------------------------------------------- files named by an option
+NETWORK_EXPECTED = "expected a GeoJSON network file or an embedded name (sydney-cbd)"
+WIND_EXPECTED = "expected a CSV wind series (columns time_s or time, speed_mps, from_deg)"
+MODEL_EXPECTED = "expected an energy model JSON or an energy table .csv"
+
+
+def _file_option_cases(tmp: Path) -> list[tuple[list[str], str, str]]:
+    """(command line with the missing file MISSING, option named, what it expects)."""
+    out = str(tmp / "out")
+    return [
+        ([*PLAN, "--network", "MISSING"], "--network", NETWORK_EXPECTED),
+        ([*PLAN, "--wind-file", "MISSING"], "--wind-file", WIND_EXPECTED),
+        ([*PLAN, "--energy-model", "MISSING"], "--energy-model", MODEL_EXPECTED),
+        (["network", "info", "--network", "MISSING"], "--network", NETWORK_EXPECTED),
+        (["network", "segments", "--payload-kg", "0", "--energy-model", "MISSING"],
+         "--energy-model", MODEL_EXPECTED),
+        (["experiment", "--requests", "2", "--network", "MISSING", "--out", out], "--network",
+         NETWORK_EXPECTED),
+        (["experiment", "--requests", "2", "--energy-model", "MISSING", "--out", out],
+         "--energy-model", MODEL_EXPECTED),
+        (["serve", "--db", f"sqlite:///{tmp / 's.db'}", "--network", "MISSING"], "--network",
+         NETWORK_EXPECTED),
+        (["serve", "--db", f"sqlite:///{tmp / 's.db'}", "--wind-file", "MISSING"],
+         "--wind-file", WIND_EXPECTED),
+        (["serve", "--db", f"sqlite:///{tmp / 's.db'}", "--energy-model", "MISSING"],
+         "--energy-model", MODEL_EXPECTED),
+        (["energy", "validate", str(FLIGHTS), "--model", "MISSING"], "--model", MODEL_EXPECTED),
+        (["energy", "table", "--model", "MISSING", "--out", f"{out}.csv"], "--model",
+         MODEL_EXPECTED),
+        (["energy", "table", "--from-logs", str(FLIGHTS), "--fill-from", "MISSING", "--out",
+          f"{out}.csv", "--payloads", "0,0.5", "--relative-winds", "0,180", "--winds", "2,4",
+          "--speeds", "4,10"], "--fill-from", MODEL_EXPECTED),
+        (["export", "bluesky", "MISSING", "--out", f"{out}.scn"], "PLAN.json",
+         "expected a plan file written by 'skyroute plan --json'"),
+        (["sweep", "MISSING", "--out", out], "GRID.toml", "expected a TOML sweep grid"),
+    ]
+
+
+@pytest.mark.parametrize("case", range(15))
+def test_a_missing_file_names_its_option_value_and_expectation(tmp_path, capsys, case) -> None:
+    args, option, expected = _file_option_cases(tmp_path)[case]
+    missing = str(tmp_path / "no-such-file.json")
+    line = refused(capsys, *[missing if a == "MISSING" else a for a in args])
+    assert line.startswith(f"error: {option} {missing}"), line
+    assert "No such file or directory" in line or "does not exist" in line
+    assert expected in line
+    assert not (tmp_path / "out").exists()
+
+
+def test_every_missing_file_case_is_run(tmp_path) -> None:
+    assert len(_file_option_cases(tmp_path)) == 15
+
+
+@pytest.mark.parametrize(
+    ("option", "content", "problem"),
+    [
+        ("--network", "not json", "not valid JSON"),
+        ("--wind-file", "a,b\n1,2\n", "missing column 'speed_mps'"),
+        ("--energy-model", "[1, 2]", "expected a JSON object"),
+    ],
+)
+def test_a_bad_file_names_its_option_and_value(tmp_path, capsys, option, content, problem):
+    path = tmp_path / "given.txt"
+    path.write_text(content)
+    line = refused(capsys, *PLAN, option, str(path))
+    assert line.startswith(f"error: {option} {path}: "), line
+    assert problem in line
+
+
 # ----------------------------------------------------------------- numbers on the command line
 @pytest.mark.parametrize(("option", "args"), [
     ("--seed", ["experiment", "--seed", "-1", "--out", "x"]),

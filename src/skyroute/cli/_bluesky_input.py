@@ -9,6 +9,7 @@ from typing import Any
 
 import click
 
+from skyroute.cli._options import NETWORK_FILE, WIND_FILE, FileOption, file_options
 from skyroute.errors import ValidationError
 from skyroute.io.bluesky import (
     SEPARATION_M,
@@ -19,6 +20,9 @@ from skyroute.io.geojson import load_network
 from skyroute.io.plans_json import load_plans_json
 from skyroute.model.network import Network
 from skyroute.model.wind import ConstantWind, Wind, WindSeries
+
+PLAN_FILE = "a plan file written by 'skyroute plan --json'"
+"""What the ``PLAN.json`` argument expects, in words."""
 
 
 def plan_file_options(f: Callable[..., Any]) -> Callable[..., Any]:
@@ -92,7 +96,11 @@ def load_input(
     wind_file: str | None,
     planner_name: str | None,
 ) -> tuple[list[dict[str, Any]], Network, Wind]:
-    """Plans (filtered to ``planner_name``), the network at their scale and their wind."""
+    """Plans (filtered to ``planner_name``), the network at their scale and their wind.
+
+    An error about a file names the option (or argument) that gave it.
+    """
+    network_option: FileOption = ("--network", network_path, NETWORK_FILE)
     if experiment:
         from skyroute.simulation.plans_file import read_plans
 
@@ -107,7 +115,8 @@ def load_input(
                 "wind_sweep: the experiment gives each request its own wind; BlueSky flies one "
                 "wind field for all, so sweep experiments cannot be exported"
             )
-        net = load_network(network_path if network_path is not None else cfg.get("network"))
+        with file_options(network_option):
+            net = load_network(network_path if network_path is not None else cfg.get("network"))
         net = net.scaled(data.distance_scale)
         wind: Wind = ConstantWind(float(cfg["wind_speed_mps"]), float(cfg["wind_from_deg"]))
         by_planner = data.plans
@@ -115,15 +124,18 @@ def load_input(
     else:
         if wind_file is not None and (wind_speed is not None or wind_from is not None):
             raise click.UsageError("--wind-file and --wind-speed/--wind-from exclude each other")
-        plans = load_plans_json(source)
-        net = load_network(network_path)
+        with file_options(
+            ("PLAN.json", source, PLAN_FILE), network_option, ("--wind-file", wind_file, WIND_FILE)
+        ):
+            plans = load_plans_json(source)
+            net = load_network(network_path)
+            wind = (
+                WindSeries.from_csv(wind_file)
+                if wind_file
+                else ConstantWind(wind_speed or 0.0, wind_from or 0.0)
+            )
         scale = 1.0 if distance_scale is None else distance_scale
         net = net.scaled(scale) if scale != 1.0 else net
-        wind = (
-            WindSeries.from_csv(wind_file)
-            if wind_file
-            else ConstantWind(wind_speed or 0.0, wind_from or 0.0)
-        )
     names = sorted({str(p.get("planner")) for p in plans})
     if planner_name is not None:
         if planner_name not in names:

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
 from typing import Any
 
 import click
 
 from skyroute.cli._types import Finite
+from skyroute.errors import NetworkFileError, SkyrouteError, ValidationError
 from skyroute.io.files import atomic_write_text
 from skyroute.io.geojson import load_network
 from skyroute.io.outputs import check_output_file
@@ -26,8 +30,78 @@ def network_option(f: Any) -> Any:
     )(f)
 
 
-def _load(path: str | None, distance_scale: float = 1.0) -> Network:
-    net = load_network(path)
+NETWORK_FILE = "a GeoJSON network file or an embedded name (sydney-cbd)"
+"""What ``--network`` expects, in words."""
+WIND_FILE = "a CSV wind series (columns time_s or time, speed_mps, from_deg)"
+"""What ``--wind-file`` expects, in words."""
+ENERGY_MODEL_FILE = "an energy model JSON or an energy table .csv"
+"""What ``--energy-model`` expects, in words."""
+
+FileOption = tuple[str, str | Path | None, str]
+"""An option that names a file: ``(option, the value given, what it expects in words)``."""
+
+
+def _after(message: str, shown: str) -> str | None:
+    """What follows the file name ``shown`` in ``message`` (None if it is not named there)."""
+    start = 0
+    while (i := message.find(shown, start)) >= 0:
+        rest = message[i + len(shown) :]
+        if (i == 0 or message[i - 1] == " ") and (not rest or rest[0] in ": "):
+            return rest
+        start = i + 1
+    return None
+
+
+def with_file_option(exc: SkyrouteError, named: tuple[FileOption, ...]) -> SkyrouteError | None:
+    """The error about a file, said of the option that named it, or None if it names none.
+
+    Loaders name the file they could not use (``wind file w.csv: cannot read ...``); the
+    command line names the option and what it expects: ``--wind-file w.csv: cannot read
+    (No such file or directory); expected a CSV wind series (...)``. The expectation is added
+    unless the message already says what was expected.
+    """
+    for option, value, expected in named:
+        if value is None:
+            continue
+        names = (str(Path(value)), str(value))
+        for shown in dict.fromkeys((*names, *(repr(name) for name in names))):
+            if isinstance(exc, NetworkFileError):
+                if exc.source != shown:
+                    continue
+                problems = list(exc.problems)
+                if len(problems) == 1 and "expected" not in problems[0]:
+                    problems[0] += f"; expected {expected}"
+                return NetworkFileError(f"{option} {value}", problems)
+            rest = _after(str(exc), shown)
+            if rest is None:
+                continue
+            text = f"{option} {value}{rest}"
+            return ValidationError(text if "expected" in rest else f"{text}; expected {expected}")
+    return None
+
+
+@contextmanager
+def file_options(*named: FileOption) -> Iterator[None]:
+    """Errors about the files of these options name the option, the value and the expectation.
+
+    Parameters
+    ----------
+    named
+        ``(option, value, expected)`` of each file option the block reads (a value of None:
+        not given).
+    """
+    try:
+        yield
+    except SkyrouteError as exc:
+        renamed = with_file_option(exc, named)
+        if renamed is None:
+            raise
+        raise renamed from None
+
+
+def _load(path: str | None, distance_scale: float = 1.0, option: str = "--network") -> Network:
+    with file_options((option, path, NETWORK_FILE)):
+        net = load_network(path)
     return net.scaled(distance_scale) if distance_scale != 1.0 else net
 
 
@@ -73,7 +147,8 @@ def resolve_wind(
         raise click.UsageError(
             f"{' and '.join(given)} and --wind-file exclude each other: choose one wind"
         )
-    series = WindSeries.from_csv(wind_file)
+    with file_options(("--wind-file", wind_file, WIND_FILE)):
+        series = WindSeries.from_csv(wind_file)
     series.check_covers(release_s, "--release-s")
     return series
 
@@ -161,4 +236,5 @@ def make_drone(name: str, energy_model: str | None) -> Any:
     """A catalogue drone, with an energy model loaded from a file if given."""
     from skyroute.model.drones import load_drone
 
-    return load_drone(name, energy_model)
+    with file_options(("--energy-model", energy_model, ENERGY_MODEL_FILE)):
+        return load_drone(name, energy_model)

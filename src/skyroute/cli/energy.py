@@ -16,7 +16,7 @@ from typing import Any, TypeVar, cast
 import click
 
 from skyroute.cli._errors import ErrorGroup
-from skyroute.cli._options import overwrite_option
+from skyroute.cli._options import ENERGY_MODEL_FILE, file_options, overwrite_option
 from skyroute.cli._types import Finite
 from skyroute.errors import ValidationError, show
 from skyroute.flightdata.fit import MarginRule, fit_energy_model
@@ -43,14 +43,15 @@ def _read(logs: Sequence[str], fmt: str | None) -> list[FlightLog]:
     return read_flight_logs(list(logs), cast(LogFormat | None, fmt))
 
 
-def _model(spec: str) -> EnergyModel:
+def _model(spec: str, option: str = "--model") -> EnergyModel:
     if spec == "default":
         from skyroute.model.drones import get_drone
 
         return get_drone("m100").energy_model
     if spec == "fitted":
         return default_fitted_model()
-    return load_energy_model(spec)
+    with file_options((option, spec, f"{ENERGY_MODEL_FILE}, 'default' or 'fitted'")):
+        return load_energy_model(spec)
 
 
 def uncertainty_line(u: EnergyUncertainty) -> str:

@@ -7,6 +7,7 @@ from typing import Any
 
 import click
 
+from skyroute.cli._options import ENERGY_MODEL_FILE, NETWORK_FILE, file_options
 from skyroute.cli._types import SEED, Finite
 from skyroute.io.outputs import check_result_dir
 from skyroute.model.bounds import (
@@ -224,7 +225,12 @@ def experiment_cmd(
     config = dataclasses.replace(
         preset_config(preset), **{k: v for k, v in changes.items() if v is not None}
     )
-    config.drone_spec()  # a bad energy model file fails before the run
+    with file_options(
+        ("--network", network_path, NETWORK_FILE),
+        ("--energy-model", energy_model, ENERGY_MODEL_FILE),
+    ):
+        config.drone_spec()  # a bad energy model file fails before the run
+        config.flown_network()  # so does a bad network file
     t0 = time.perf_counter()
     terminal = sys.stderr.isatty()
     with Progress(

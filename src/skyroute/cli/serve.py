@@ -6,7 +6,14 @@ import os
 
 import click
 
-from skyroute.cli._options import drone_options, wind_options
+from skyroute.cli._options import (
+    ENERGY_MODEL_FILE,
+    NETWORK_FILE,
+    WIND_FILE,
+    drone_options,
+    file_options,
+    wind_options,
+)
 from skyroute.cli._types import SEED, Finite
 from skyroute.errors import ValidationError
 
@@ -129,7 +136,12 @@ def serve(
         from skyroute.cli.plan import read_outlines
 
         read_outlines(outlines)  # a bad file: one line, exit 2, before the server starts
-    PlanningState.from_settings(settings)  # bad network, drone or wind: one line, exit 2
+    with file_options(
+        ("--network", network_path, NETWORK_FILE),
+        ("--energy-model", energy_model, ENERGY_MODEL_FILE),
+        ("--wind-file", wind_file, WIND_FILE),
+    ):
+        PlanningState.from_settings(settings)  # bad network, drone or wind: one line, exit 2
     engine = open_database(settings.db_url, settings.busy_timeout_s)
     upgrade(engine)
     engine.dispose()

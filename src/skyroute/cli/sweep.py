@@ -9,6 +9,8 @@ from typing import Any
 
 import click
 
+from skyroute.cli._options import file_options
+
 
 def _write_summaries(grid: Any, out: Path, failed: int) -> list[Path]:
     from skyroute.io.files import atomic_write_text
@@ -86,7 +88,8 @@ def sweep_cmd(grid_file: str, out_dir: str, scheduler: str, workers: int | None)
     )
     from skyroute.simulation.sweep_grid import load_grid
 
-    grid = load_grid(grid_file)
+    with file_options(("GRID.toml", grid_file, "a TOML sweep grid (README: Sweeps)")):
+        grid = load_grid(grid_file)
     out = Path(out_dir)
     if not out_dir.strip() or out.resolve() == Path.cwd().resolve():
         raise click.UsageError(f"--out {out_dir!r}: give a folder of its own for the sweep")
