@@ -95,7 +95,7 @@ def test_table_command_errors_are_one_line(tmp_path: Path) -> None:
         (["--model", "default", "--winds", "0:100:0.1", "--speeds", "0:100:0.1"],
          "energy table grid: 6 x 36 x 1001 x 1001 = 216432216 points, expected at most"),
         (["--model", "default", "--payloads", "-1,0"], "payloads: got -1, expected values >= 0"),
-        (["--model", "nope.json"], "energy model file nope.json: cannot read"),
+        (["--model", "nope.json"], "--model nope.json: cannot read"),
         ([], "give exactly one of --model and --from-logs"),
         (["--model", "default", "--from-logs", str(PACKAGED)], "exactly one of"),
     ):
@@ -103,6 +103,43 @@ def test_table_command_errors_are_one_line(tmp_path: Path) -> None:
         assert result.exit_code == 2, result.output
         assert message in result.output
         assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("drone", "payloads", "top"), [("m100", "0,0.25,0.6", "0.6"), ("m200v2", "0:3:0.5", "3")]
+)
+def test_table_payloads_above_the_drone_maximum_are_refused(
+    tmp_path: Path, drone: str, payloads: str, top: str
+) -> None:
+    maximum = get_drone(drone).max_payload_kg  # the catalogue's value, not the check's
+    out = tmp_path / "t.csv"
+    grid = ["--relative-winds", "0,180", "--winds", "0,4", "--speeds", "10"]
+    result = CliRunner().invoke(main, ["energy", "table", "--model", "default", "--drone", drone,
+                                       "--payloads", payloads, *grid, "--out", str(out)])
+    assert result.exit_code == 2, result.output
+    assert f"--payloads: got {top} kg, above the maximum payload of --drone {drone} " \
+        f"({maximum:g} kg)" in result.output
+    assert "Traceback" not in result.output
+    assert not out.exists()
+    # the maximum itself is a payload the drone carries
+    result = CliRunner().invoke(main, ["energy", "table", "--model", "default", "--drone", drone,
+                                       "--payloads", f"0,{maximum:g}", *grid, "--out", str(out)])
+    assert result.exit_code == 0, result.output
+
+
+def test_table_fill_refuses_logged_payloads_above_the_drone_maximum(tmp_path: Path) -> None:
+    # the CMU M100 flights carry up to 0.5 kg; the testbed drone carries less
+    maximum = get_drone("testbed").max_payload_kg
+    assert maximum < 0.5
+    out = tmp_path / "t.csv"
+    result = CliRunner().invoke(main, [
+        "energy", "table", "--from-logs", str(PACKAGED), "--out", str(out), "--relative-winds",
+        "-90,0,90,180", "--winds", "2,4,6", "--speeds", "4,6,10", "--fill-from", "default",
+        "--drone", "testbed"])
+    assert result.exit_code == 2, result.output
+    assert "--payloads: the logs carry 0.5 kg, above the maximum payload of --drone testbed" \
+        in result.output
+    assert not out.exists()
 
 
 # ---------------------------------------------------------------------------------------------

@@ -67,6 +67,40 @@ def parse_values(text: str, option: str) -> list[float]:
     return out
 
 
+def check_payloads(
+    payloads: Sequence[float], drone_name: str, max_payload_kg: float, given: bool
+) -> None:
+    """Refuse a payload grid that goes above the drone's maximum payload.
+
+    A model sampled for a drone is only meaningful up to the payload the drone can carry.
+
+    Parameters
+    ----------
+    payloads
+        The payload grid [kg].
+    drone_name
+        The ``--drone`` the model is sampled for.
+    max_payload_kg
+        That drone's maximum payload [kg].
+    given
+        True if the grid is the user's ``--payloads``, False if it comes from the logs.
+
+    Raises
+    ------
+    ValidationError
+        Naming ``--payloads`` (or the logged payloads), the largest value and the maximum.
+    """
+    top = max(payloads, default=0.0)
+    if top <= max_payload_kg:
+        return
+    where = f"--payloads: got {top:g} kg" if given else f"--payloads: the logs carry {top:g} kg"
+    raise ValidationError(
+        f"{where}, above the maximum payload of --drone {drone_name} ({max_payload_kg:g} kg); "
+        f"expected payloads in [0, {max_payload_kg:g}] kg"
+        + ("" if given else " (give --payloads, or the --drone that flew the logs)")
+    )
+
+
 def _coverage_lines(coverage: LogCoverage) -> list[str]:
     n = coverage.samples.size
     covered = int(coverage.covered.sum())
@@ -183,15 +217,19 @@ def _sampled(
     speeds: str | None,
     name: str | None,
     axes: Sequence[Sequence[float]] | None = None,
+    payloads_given: bool = True,
+    option: str = "--model",
 ) -> TableEnergyModel:
     from skyroute.cli.energy import _model
     from skyroute.flightdata.fitted_model import FittedEnergyModel
     from skyroute.model.drones import get_drone
 
     drone = get_drone(drone_name)
-    model = drone.energy_model if spec == "default" else _model(spec)
+    model = drone.energy_model if spec == "default" else _model(spec, option)
     mass = model.empty_mass_kg if isinstance(model, FittedEnergyModel) else drone.empty_mass_kg
-    if axes is None:
+    if axes is not None:
+        check_payloads(axes[0], drone_name, drone.max_payload_kg, payloads_given)
+    else:
         speed_grid = (
             parse_values(speeds, "--speeds")
             if speeds is not None
@@ -205,6 +243,7 @@ def _sampled(
             parse_values(winds or DEFAULT_WINDS, "--winds"),
             speed_grid,
         )
+        check_payloads(axes[0], drone_name, drone.max_payload_kg, payloads is not None)
     return sample_model(model, mass, axes[0], axes[1], axes[2], axes[3], name=name)
 
 
@@ -243,7 +282,18 @@ def _from_logs(
     for line in _coverage_lines(coverage):
         click.echo(line)
     if fill_spec is not None:
-        model = _sampled(fill_spec, drone, None, None, None, None, None, axes=coverage.axes)
+        model = _sampled(
+            fill_spec,
+            drone,
+            None,
+            None,
+            None,
+            None,
+            None,
+            axes=coverage.axes,
+            payloads_given=payloads is not None,
+            option="--fill-from",
+        )
         table = coverage.filled(model, label)
         atomic_write_text(Path(out), table.to_csv())
         click.echo(
