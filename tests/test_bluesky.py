@@ -295,6 +295,40 @@ def test_cli_export_errors_leave_no_file(tmp_path, net):
     )
 
 
+def test_cruise_altitude_must_clear_the_highest_rooftop(net):
+    plans = _plans(net, ConstantWind(0.0, 0.0), [("S01", "S20", 0.0, 0.5)], ["los"])
+    roof = float(np.max(net.altitude_m))  # the network file's tallest station
+    for altitude in (-5.0, 0.0, 3.0, roof, roof + 9.9, 11_000.5, math.nan):
+        with pytest.raises(ValidationError, match=r"cruise_altitude_m: got .* m, expected \[") \
+                as info:
+            build_scenario(plans, net, ConstantWind(0.0, 0.0),
+                           ExportSettings(cruise_altitude_m=altitude))
+        assert f"[{roof + 10.0:g}, 11000] m" in str(info.value)
+        assert f"highest rooftop ({roof:g} m) by at least 10 m" in str(info.value)
+    for altitude in (roof + 10.0, roof + 30.0, 11_000.0):
+        sc = build_scenario(plans, net, ConstantWind(0.0, 0.0),
+                            ExportSettings(cruise_altitude_m=altitude))
+        assert sc.cruise_altitude_m == altitude
+
+
+def test_cli_export_refuses_a_cruise_altitude_below_the_roofs(tmp_path, net):
+    import json
+
+    src = tmp_path / "plans.json"
+    src.write_text(json.dumps(_plans(net, ConstantWind(0.0, 0.0), [("S01", "S20", 0.0, 0.5)],
+                                     ["los"])))
+    out = tmp_path / "x.scn"
+    roof = float(np.max(net.altitude_m))
+    r = subprocess.run([sys.executable, "-m", "skyroute.cli", "export", "bluesky", str(src),
+                        "--out", str(out), "--cruise-altitude-m", "0"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2
+    assert r.stderr.startswith(f"error: --cruise-altitude-m: got 0 m, expected "
+                               f"[{roof + 10.0:g}, 11000] m")
+    assert "Traceback" not in r.stderr
+    assert not out.exists()
+
+
 @needs_bluesky
 def test_cli_experiment_folder_export_and_crosscheck(tmp_path, workdir):
     import json

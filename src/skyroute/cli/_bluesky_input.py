@@ -10,8 +10,12 @@ from typing import Any
 import click
 
 from skyroute.cli._options import NETWORK_FILE, WIND_FILE, FileOption, file_options
+from skyroute.cli._types import Finite
 from skyroute.errors import ValidationError
 from skyroute.io.bluesky import (
+    CRUISE_CLEARANCE_M,
+    MAX_CRUISE_ALTITUDE_M,
+    MIN_CRUISE_CLEARANCE_M,
     SEPARATION_M,
     VERTICAL_SEPARATION_M,
     ExportSettings,
@@ -56,9 +60,13 @@ def plan_file_options(f: Callable[..., Any]) -> Callable[..., Any]:
         ),
         click.option(
             "--cruise-altitude-m",
-            type=float,
+            type=Finite(),
             default=None,
-            help="Altitude flown [m] [highest rooftop + 30 m].",
+            help=f"Altitude flown [m] [highest rooftop + {CRUISE_CLEARANCE_M:g} m]. Every "
+            "station is overflown at it, so it must clear the highest rooftop by at least "
+            f"{MIN_CRUISE_CLEARANCE_M:g} m (altitude-hold error plus the drone's height); at "
+            f"most {MAX_CRUISE_ALTITUDE_M:g} m (the ISA troposphere of the airspeed "
+            "conversion).",
         ),
         click.option(
             "--separation-m",

@@ -71,6 +71,11 @@ NM_M = 1852.0
 
 CRUISE_CLEARANCE_M = 30.0
 """Default cruise altitude above the highest rooftop [m]."""
+MIN_CRUISE_CLEARANCE_M = 10.0
+"""Least cruise altitude above the highest rooftop [m]: every station is overflown at it, so it
+must clear the roofs by a drone's altitude-hold error (a few metres) plus its height."""
+MAX_CRUISE_ALTITUDE_M = 11_000.0
+"""Highest cruise altitude [m]: the top of the ISA troposphere of :func:`tas_to_cas`."""
 SEPARATION_M = 50.0
 """Horizontal separation minimum between small drones [m].
 
@@ -95,6 +100,9 @@ class ExportSettings:
     ----------
     cruise_altitude_m
         Altitude of every waypoint [m]; ``None``: highest rooftop + :data:`CRUISE_CLEARANCE_M`.
+        A given altitude must lie in [highest rooftop + :data:`MIN_CRUISE_CLEARANCE_M`,
+        :data:`MAX_CRUISE_ALTITUDE_M`] (checked by :func:`build_scenario`, which knows the
+        network).
     aircraft_type
         BlueSky type; ``None``: the first of :data:`ROTOR_TYPES` fast enough.
     separation_m, vertical_separation_m
@@ -122,6 +130,21 @@ class ExportSettings:
                 f"aircraft_type: got {self.aircraft_type!r}, expected a BlueSky type code "
                 "such as M600"
             )
+
+
+def check_cruise_altitude(altitude_m: float, roof_m: float) -> None:
+    """Refuse a cruise altitude [m] below the highest rooftop ``roof_m`` [m] plus
+    :data:`MIN_CRUISE_CLEARANCE_M`, or above :data:`MAX_CRUISE_ALTITUDE_M` (ValidationError
+    naming ``cruise_altitude_m``, the value, the range and why)."""
+    low = roof_m + MIN_CRUISE_CLEARANCE_M
+    if math.isfinite(altitude_m) and low <= altitude_m <= MAX_CRUISE_ALTITUDE_M:
+        return
+    raise ValidationError(
+        f"cruise_altitude_m: got {altitude_m:g} m, expected [{low:g}, "
+        f"{MAX_CRUISE_ALTITUDE_M:g}] m: every station of a run is overflown at this altitude, "
+        f"so it must clear the highest rooftop ({roof_m:g} m) by at least "
+        f"{MIN_CRUISE_CLEARANCE_M:g} m"
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -349,10 +372,12 @@ def build_scenario(
         for r, run in enumerate(plan_runs(plan, label)):
             runs.append((plan, r, run))
     start_s = min(plan_number("plan", run[0], "depart_s") for _, _, run in runs)
+    roof = float(np.max(network.altitude_m))
     if settings.cruise_altitude_m is not None:
         altitude = float(settings.cruise_altitude_m)
+        check_cruise_altitude(altitude, roof)
     else:
-        altitude = float(np.max(network.altitude_m)) + CRUISE_CLEARANCE_M
+        altitude = roof + CRUISE_CLEARANCE_M
     isa_pressure_density(altitude)  # validates the altitude
 
     aircraft: list[Airborne] = []
