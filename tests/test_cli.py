@@ -178,3 +178,63 @@ def test_atomic_write_leaves_nothing_on_failure(tmp_path) -> None:
         atomic_write_bytes(target, "not bytes")  # type: ignore[arg-type]
     assert target.read_bytes() == b"old"
     assert list(tmp_path.iterdir()) == [target]
+
+
+# ----------------------------------------------------------------- compiled kernels and timing
+COMPILE_S = 0.6
+"""Stand-in for the one-off kernel compilation in the tests below [s]."""
+
+
+def test_kernel_compilation_is_not_counted_in_compute_time(monkeypatch) -> None:
+    """The first compiled search of a process pays for compilation unless it was done before."""
+    import time
+
+    import skyroute.planners
+    from skyroute.planners import _optimal_numba
+
+    compiled: list[str] = []
+    real_search = _optimal_numba.search
+
+    def compile_once() -> None:
+        if not compiled:
+            time.sleep(COMPILE_S)
+            compiled.append("warm-up")
+
+    def search(*args, **kwargs):  # type: ignore[no-untyped-def]
+        compile_once()  # what numba does on a kernel's first call
+        return real_search(*args, **kwargs)
+
+    monkeypatch.setattr(skyroute.planners, "warm_up", compile_once)
+    monkeypatch.setattr(_optimal_numba, "search", search)
+    code, out, _ = run("plan", "--source", "S01", "--destination", "S20", "--payload-kg", "0.5",
+                       "--distance-scale", "50", "--planner", "optimal", "--json")
+    assert code == 0
+    assert compiled == ["warm-up"]
+    (plan,) = json.loads(out)
+    assert plan["status"] == "delivered"
+    assert plan["compute_ms"] < 1000.0 * COMPILE_S
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+@pytest.mark.parametrize(("terminal", "slow", "noted"),
+                         [(True, True, True), (True, False, False), (False, True, False)])
+def test_a_note_on_a_terminal_says_the_kernels_are_being_compiled(
+    monkeypatch, terminal, slow, noted
+) -> None:
+    import time
+
+    import skyroute.planners
+    from skyroute.cli.plan import prepare_kernels
+
+    monkeypatch.setattr(skyroute.planners, "warm_up", lambda: time.sleep(COMPILE_S if slow else 0))
+    err = _Terminal() if terminal else io.StringIO()
+    prepare_kernels(err, note_after_s=0.1)
+    time.sleep(0.2)  # a note cancelled too late would appear by now
+    text = err.getvalue()
+    assert ("note: compiling the planners' numba kernels" in text) == noted
+    if noted:
+        assert "not counted in compute [ms]" in text

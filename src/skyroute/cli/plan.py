@@ -5,10 +5,11 @@ from __future__ import annotations
 import json
 import math
 import sys
+import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 import click
 
@@ -37,7 +38,10 @@ def read_outlines(path: str) -> dict[str, Any]:
     try:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as exc:
-        raise ValidationError(f"--outlines {path}: cannot read ({exc.strerror})") from exc
+        raise ValidationError(
+            f"--outlines {path}: cannot read ({exc.strerror}); expected a GeoJSON "
+            "FeatureCollection file"
+        ) from exc
     except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
         raise ValidationError(f"--outlines {path}: not a GeoJSON text file ({exc})") from exc
     if not isinstance(data, dict) or data.get("type") != "FeatureCollection":
@@ -45,6 +49,45 @@ def read_outlines(path: str) -> dict[str, Any]:
     if not isinstance(data.get("features"), list):
         raise ValidationError(f"--outlines {path}: 'features' must be a list")
     return data
+
+
+KERNEL_NOTE_AFTER_S = 1.0
+"""Kernel preparation longer than this [s] is compilation, not a load from the cache."""
+KERNEL_NOTE = (
+    "note: compiling the planners' numba kernels (once after an install or upgrade, about "
+    "20 s; later runs load them from numba's cache); compilation is not counted in "
+    "compute [ms]"
+)
+
+
+def prepare_kernels(err: TextIO | None = None, note_after_s: float = KERNEL_NOTE_AFTER_S) -> None:
+    """Compile, or load from numba's on-disk cache, the planners' kernels before any timing.
+
+    A plan's ``compute_ms`` is its planner's own wall time; without this the first plan on a
+    fresh cache would also count the one-off compilation of the kernels (about 20 s). When
+    ``err`` is a terminal and the preparation takes longer than ``note_after_s`` (a load from
+    the cache takes a fraction of a second) a note says what is happening.
+
+    Parameters
+    ----------
+    err
+        Where the note goes (None: ``sys.stderr``).
+    note_after_s
+        Delay before the note [s].
+    """
+    from skyroute.planners import warm_up
+
+    stream = sys.stderr if err is None else err
+    timer: threading.Timer | None = None
+    if stream.isatty():
+        timer = threading.Timer(note_after_s, lambda: print(KERNEL_NOTE, file=stream, flush=True))
+        timer.daemon = True
+        timer.start()
+    try:
+        warm_up()
+    finally:
+        if timer is not None:
+            timer.cancel()
 
 
 def _fmt_time(seconds: float) -> str:
@@ -121,7 +164,12 @@ def plan_cmd(
     outlines: str | None,
     overwrite: bool,
 ) -> None:
-    """Plan one delivery with one planner or all of them."""
+    """Plan one delivery with one planner or all of them.
+
+    compute [ms] is each planner's own wall time. The planners' numba kernels are compiled
+    (once after an install, about 20 s, with a note on a terminal) or loaded from numba's
+    cache before any planner runs, so that time is in no plan's compute time.
+    """
     from skyroute.model.evaluate import Context
     from skyroute.model.request import Request, validate_request
     from skyroute.planners import get_planner, planner_names
@@ -148,6 +196,7 @@ def plan_cmd(
     names = planner_names() if planner_name == "all" else [planner_name]
     names, skipped = _skip_all_pairs(names, net.n_stations, planner_name == "all")
     ctx = Context(net, spec, wind)
+    prepare_kernels()  # compile or load the kernels now: no plan's compute time counts it
     plans = []
     with _progress(len(names)) as step:
         for name in names:
