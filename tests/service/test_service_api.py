@@ -7,6 +7,8 @@ on the pads.
 from __future__ import annotations
 
 import json
+import time
+from datetime import UTC, datetime
 from typing import Any
 
 import httpx
@@ -24,8 +26,9 @@ from .support import (
 
 pytestmark = pytest.mark.xdist_group("service-api")
 
-T0 = 1_800_000_000.0
-"""2027-01-15T08:00:00Z [s since the Unix epoch]."""
+T0 = 4_102_473_600.0
+"""2100-01-01T08:00:00Z [s since the Unix epoch]: far in the future, so a booking made in a
+test window has not started and may be cancelled."""
 
 
 def window(k: int) -> float:
@@ -186,6 +189,31 @@ def test_booking_holds_its_stops_and_cancelling_frees_them(running: Running) -> 
     assert three["plan"]["legs"] == b1["plan"]["legs"]
 
 
+def test_a_booking_whose_flight_has_started_is_not_cancelled(running: Running) -> None:
+    started = round(time.time()) - 600.0  # released ten minutes ago: the drone is flying
+    with client(running) as c:
+        made = c.post("/v1/bookings", json=body(started))
+        assert made.status_code == 201, made.text
+        booking = made.json()
+        assert booking["reservations"], "the grid at this scale must make the drone stop"
+        refused = c.delete(f"/v1/bookings/{booking['id']}")
+        assert refused.status_code == 409, refused.text
+        answer = refused.json()
+        assert answer["booking"] == booking["id"]
+        assert answer["start_s"] == started
+        when = datetime.fromtimestamp(started, UTC).isoformat(timespec="seconds")
+        assert f"booking {booking['id']}: its flight started at {when}" in answer["detail"]
+        # nothing changed: still booked, and its pads are still held
+        kept = c.get(f"/v1/bookings/{booking['id']}").json()
+        assert kept["status"] == "booked"
+        assert kept["reservations"] == booking["reservations"]
+        held = c.get("/v1/reservations", params={"from_s": started, "to_s": started + 86_400})
+        assert booking["id"] in {r.get("booking_id") for r in held.json()}
+        # a booking that starts later is cancelled as before
+        later = c.post("/v1/bookings", json=body(round(time.time()) + 3_600.0)).json()
+        assert c.delete(f"/v1/bookings/{later['id']}").json()["status"] == "cancelled"
+
+
 def test_idempotency_key_returns_the_same_booking(running: Running) -> None:
     release = window(3)
     key = {"Idempotency-Key": "order-17"}
@@ -233,9 +261,9 @@ def test_release_time_in_rfc3339_is_the_same_as_release_s(running: Running) -> N
         a = c.post("/v1/plans", json=body(window(5))).json()
         b = c.post(
             "/v1/plans",
-            json=body(0.0, release_s=None, release_time="2027-01-20T09:00:00+01:00"),
+            json=body(0.0, release_s=None, release_time="2100-01-06T09:00:00+01:00"),
         ).json()
-    assert window(5) == 1_800_432_000.0  # 2027-01-20T08:00:00Z
+    assert window(5) == 4_102_905_600.0  # 2100-01-06T08:00:00Z
     assert a["legs"] == b["legs"]
 
 

@@ -7,6 +7,7 @@ import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
 from sqlalchemy import exc, text
@@ -172,23 +173,13 @@ def test_background_traffic_is_written_once_per_day(engine_url: str, grid_path: 
     assert overlap_count(engine_url) == 0
 
 
-@pytest.mark.parametrize("attempts", [1, 2])
-def test_postgresql_conflict_is_replanned_or_refused(
-    attempts: int, tmp_path: Path, request: pytest.FixtureRequest, grid_path: Path
-) -> None:
-    """A concurrent transaction takes the pad this booking planned on while it plans.
-
-    The booking's insert waits for the other transaction, then violates the exclusion
-    constraint; with one attempt it is refused (503 in the API), with two it is planned again
-    against the new state.
-    """
-    from skyroute.service.booking import BookingConflict, book
-    from skyroute.service.planning import Order, PlanningState
+def _one_operator(url: str, grid_path: Path, attempts: int = 8) -> tuple[Any, Any, Any, int]:
+    """A migrated database with one operator, and the planning state of the grid network."""
+    from skyroute.service.planning import PlanningState
     from skyroute.service.security import create_token
     from skyroute.service.settings import ServiceSettings
     from skyroute.service.tables import Token
 
-    url = fresh("postgresql", tmp_path, request)
     settings = ServiceSettings(
         db_url=url, network=str(grid_path), distance_scale=GRID_SCALE, max_attempts=attempts
     )
@@ -200,6 +191,24 @@ def test_postgresql_conflict_is_replanned_or_refused(
         create_token(session, "acme")
     with sessions() as session:
         operator_id = session.query(Token).one().operator_id
+    return state, engine, sessions, operator_id
+
+
+@pytest.mark.parametrize("attempts", [1, 2])
+def test_postgresql_conflict_is_replanned_or_refused(
+    attempts: int, tmp_path: Path, request: pytest.FixtureRequest, grid_path: Path
+) -> None:
+    """A concurrent transaction takes the pad this booking planned on while it plans.
+
+    The booking's insert waits for the other transaction, then violates the exclusion
+    constraint; with one attempt it is refused (503 in the API), with two it is planned again
+    against the new state.
+    """
+    from skyroute.service.booking import BookingConflict, book
+    from skyroute.service.planning import Order
+
+    url = fresh("postgresql", tmp_path, request)
+    state, engine, sessions, operator_id = _one_operator(url, grid_path, attempts)
     order = Order(Request("x", "S00", "S22", T0, 0.5))
     alone = state.plan(order, MemoryPadCalendar.for_network(state.network.pads))
     stop = alone.stops[0]
@@ -238,3 +247,29 @@ def test_postgresql_conflict_is_replanned_or_refused(
         thread.join()
     engine.dispose()
     assert overlap_count(url) == 0
+
+
+def test_cancelling_is_refused_from_the_release_on(tmp_path: Path, grid_path: Path) -> None:
+    """A booking may be cancelled until its release; at and after it the flight has started."""
+    from skyroute.service.booking import BookingStarted, book, cancel, get_booking
+    from skyroute.service.planning import Order
+
+    url = f"sqlite:///{tmp_path / 'store.db'}"
+    state, engine, sessions, operator_id = _one_operator(url, grid_path)
+    first = book(sessions, state, operator_id, Order(Request("a", "S00", "S22", T0, 0.5)))
+    second = book(sessions, state, operator_id, Order(Request("b", "S00", "S22", T0, 0.5)))
+    for now in (T0, T0 + 1.0):
+        with pytest.raises(BookingStarted, match=f"booking {first.booking.id}: its flight "
+                           r"started at 2027-01-15T08:00:00\+00:00"):
+            cancel(sessions, operator_id, first.booking.id, now_s=now)
+    with sessions() as session:
+        kept = get_booking(session, operator_id, first.booking.id)
+        assert kept.status == "booked"
+        assert not any(r.cancelled for r in kept.reservations)
+    done = cancel(sessions, operator_id, second.booking.id, now_s=T0 - 1.0)
+    assert done.status == "cancelled"
+    assert done.cancelled_s == T0 - 1.0
+    assert all(r.cancelled for r in done.reservations)
+    # a cancelled booking stays cancelled (idempotent), even once its release has passed
+    assert cancel(sessions, operator_id, second.booking.id, now_s=T0 + 5.0).status == "cancelled"
+    engine.dispose()

@@ -12,7 +12,8 @@ import pytest
 
 from .support import Server, auth, make_tokens
 
-RELEASE_S = 1_800_000_000.0
+RELEASE_S = 4_102_473_600.0
+"""2100-01-01T08:00:00Z: a booking this far ahead has not started, so it may be cancelled."""
 BODY = {
     "source": "S01",
     "destination": "S36",

@@ -22,6 +22,7 @@ import time
 import uuid
 from collections.abc import Sequence
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy import exc as sa_exc
@@ -52,6 +53,24 @@ class BookingConflict(SkyrouteError):
 
 class BookingNotFound(SkyrouteError, LookupError):
     """No booking with that id belongs to the caller."""
+
+
+class BookingStarted(SkyrouteError):
+    """The booking's flight has started, so it can no longer be cancelled (HTTP 409).
+
+    A drone released at ``start_s`` is on its way: it will land on the pads its booking holds,
+    so freeing them would let another booking take a pad the drone is about to use.
+    """
+
+    def __init__(self, booking_id: str, start_s: float, now_s: float) -> None:
+        self.booking_id = booking_id
+        self.start_s = start_s
+        when = datetime.fromtimestamp(start_s, UTC).isoformat(timespec="seconds")
+        super().__init__(
+            f"booking {booking_id}: its flight started at {when} (release_s {start_s:.0f}), "
+            f"{now_s - start_s:.0f} s ago; a started flight keeps its pads until it lands and "
+            "cannot be cancelled"
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -247,13 +266,35 @@ def list_bookings(
     return session.scalars(query.order_by(Booking.created_s, Booking.id).limit(limit)).all()
 
 
-def cancel(factory: sessionmaker[Session], operator_id: int, booking_id: str) -> Booking:
-    """Cancel the caller's booking and free its pads (idempotent for a cancelled one)."""
+def cancel(
+    factory: sessionmaker[Session],
+    operator_id: int,
+    booking_id: str,
+    now_s: float | None = None,
+) -> Booking:
+    """Cancel the caller's booking and free its pads (idempotent for a cancelled one).
+
+    Parameters
+    ----------
+    now_s
+        The time of the request [s since the Unix epoch]; None: the clock's.
+
+    Raises
+    ------
+    BookingNotFound
+        If the caller has no booking with that id.
+    BookingStarted
+        If the booking is live and its flight has started (its release is not after
+        ``now_s``): the drone still needs the pads it holds. Nothing is changed.
+    """
+    now = time.time() if now_s is None else now_s
     with write_session(factory) as session:
         booking = get_booking(session, operator_id, booking_id)
         if booking.status != "cancelled":
+            if booking.release_s <= now:
+                raise BookingStarted(booking.id, booking.release_s, now)
             booking.status = "cancelled"
-            booking.cancelled_s = time.time()
+            booking.cancelled_s = now
             for res in booking.reservations:
                 res.cancelled = True
         session.flush()

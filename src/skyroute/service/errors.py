@@ -1,4 +1,4 @@
-"""How library errors become HTTP answers: 422 naming the field, 404, 503 with Retry-After.
+"""How library errors become HTTP answers: 422 naming the field, 404, 409, 503 with Retry-After.
 
 A :class:`~skyroute.errors.ValidationError` message starts with the field it is about
 (``"payload_kg: got 9.0, above ..."``); the answer keeps FastAPI's 422 shape
@@ -17,7 +17,12 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 
 from skyroute.errors import SkyrouteError
-from skyroute.service.booking import BookingConflict, BookingNotFound, Undeliverable
+from skyroute.service.booking import (
+    BookingConflict,
+    BookingNotFound,
+    BookingStarted,
+    Undeliverable,
+)
 
 _FIELD = re.compile(r"^([A-Za-z_][A-Za-z0-9_-]*):")
 
@@ -45,6 +50,12 @@ async def _undeliverable(_request: Request, exc: Exception) -> JSONResponse:
 
 async def _not_found(_request: Request, exc: Exception) -> JSONResponse:
     return JSONResponse({"detail": str(exc)}, status_code=404)
+
+
+async def _started(_request: Request, exc: Exception) -> JSONResponse:
+    assert isinstance(exc, BookingStarted)
+    body = {"detail": str(exc), "booking": exc.booking_id, "start_s": exc.start_s}
+    return JSONResponse(body, status_code=409)
 
 
 async def _conflict(_request: Request, exc: Exception) -> JSONResponse:
@@ -77,5 +88,6 @@ def install(app: FastAPI) -> None:
     app.add_exception_handler(RequestValidationError, _bad_request)
     app.add_exception_handler(Undeliverable, _undeliverable)
     app.add_exception_handler(BookingNotFound, _not_found)
+    app.add_exception_handler(BookingStarted, _started)
     app.add_exception_handler(BookingConflict, _conflict)
     app.add_exception_handler(SkyrouteError, _invalid)

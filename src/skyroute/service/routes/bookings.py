@@ -83,8 +83,19 @@ def get_booking(booking_id: str, session: SessionDep, principal: PrincipalDep) -
     )
 
 
-@router.delete("/bookings/{booking_id}", response_model=BookingOut)
+@router.delete(
+    "/bookings/{booking_id}",
+    response_model=BookingOut,
+    responses={
+        404: {"description": "No booking of the caller has this id."},
+        409: {
+            "description": "The booking's flight has started (its release has passed): the "
+            "drone still needs its pads, so it is not cancelled. The body names the booking "
+            "and its start time (`booking`, `start_s`)."
+        },
+    },
+)
 def cancel_booking(booking_id: str, state: StateDep, principal: PrincipalDep) -> BookingOut:
-    """Cancel one of the caller's bookings; its pads are free again."""
+    """Cancel one of the caller's bookings before its flight starts; its pads are free again."""
     booking = ops.cancel(state.sessions, principal.operator_id, booking_id)
     return booking_out(booking, principal.operator)
