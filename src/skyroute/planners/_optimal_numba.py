@@ -36,7 +36,7 @@ LANDED, STOP, GOAL, DEAD = 1, 2, 4, 8
 SPECIALISED_MIN_STATIONS = 2000
 """From this many stations on, trips that need a stop with charging to full use the search
 specialised to it (:mod:`skyroute.planners._full_numba`); below, its fixed cost per request
-(about 0.1 ms of array set-up around its four potentials) exceeds what it saves."""
+(about 0.1 ms of array set-up around its potentials) exceeds what it saves."""
 F_T0, F_S0, F_T1, F_ARR = 0, 1, 2, 3
 I_NODE, I_PARENT, I_SEG, I_FLAGS, I_NEXT = 0, 1, 2, 3, 4
 
