@@ -22,6 +22,7 @@ from skyroute.cli._options import (
     wind_options,
 )
 from skyroute.cli._types import SEED, Finite
+from skyroute.cli.plan import prepare_kernels
 
 BLOCK_PER_WORKER = 32
 """Requests per worker handed out between two progress updates."""
@@ -122,10 +123,7 @@ def batch_cmd(
         add_background_traffic(calendar, seed, background, (first, last + 24 * 3600.0))
     ctx = Context(net, spec, wind, calendar)
     n_workers = workers or available_workers()
-    if planner_name == "optimal":
-        from skyroute.planners import warm_up
-
-        warm_up()  # compile or load the kernels once, before the workers fork
+    prepare_kernels()  # compile or load the kernels once, before the workers fork
     plans = []
     t0 = time.perf_counter()
     block = BLOCK_PER_WORKER * n_workers
