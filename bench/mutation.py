@@ -23,6 +23,7 @@ decorated functions alone (``@property``, ``@cached_property``, ``@njit``, ``@ti
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import shutil
 import subprocess
@@ -32,12 +33,10 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+NUMBA_CACHE = ROOT / ".numba-cache"
 
 MODULES: dict[str, list[str]] = {
-    "model/pads.py": ["test_pads.py",
-                      "test_regressions_simulation.py::test_flattened_calendar_follows_reserve"
-                      "_and_release",
-                      "test_regressions_simulation.py::test_simulator_commits_every_charging_stop"],
+    "model/pads.py": ["test_pads.py", "test_regressions_simulation.py"],
     "model/evaluate.py": ["test_evaluate.py", "test_regressions_cache.py",
                           "test_oracle_crosscheck.py::test_evaluator_matches_oracle_simulation",
                           "test_oracle_physics.py"],
@@ -74,14 +73,18 @@ def run_module(module: str, tests: list[str], max_children: int) -> dict[str, ob
         'source_paths = ["src/skyroute"]\n'
         f'only_mutate = ["src/skyroute/{module}"]\n'
         f"pytest_add_cli_args_test_selection = [{selection}]\n"
-        'pytest_add_cli_args = ["-p", "no:randomly", "-p", "no:xdist", "-p", '
+        'pytest_add_cli_args = ["-p", "no:randomly", "-p", '
         '"no:cacheprovider", "-W", "ignore::DeprecationWarning"]\n'
     )
     (scratch / "pyproject.toml").write_text(config)
     mutmut = Path(sys.executable).with_name("mutmut")
+    env = dict(os.environ)
+    # One persistent cache for the compiled kernels, so a mutant's run does not recompile them.
+    env.setdefault("NUMBA_CACHE_DIR", str(NUMBA_CACHE))
     t0 = time.perf_counter()
-    subprocess.run([str(mutmut), "run", "--max-children", str(max_children)], cwd=scratch,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
+    with open(scratch / "mutmut.log", "w") as log:
+        subprocess.run([str(mutmut), "run", "--max-children", str(max_children)], cwd=scratch,
+                       stdout=log, stderr=subprocess.STDOUT, env=env, check=False)
     wall = time.perf_counter() - t0
     out = subprocess.run([str(mutmut), "results", "--all", "true"], cwd=scratch,
                          capture_output=True, text=True, check=False).stdout

@@ -90,3 +90,132 @@ def test_background_traffic_is_seeded() -> None:
 
     assert make(3) == make(3)
     assert make(3) != make(4)
+
+
+def test_earliest_start_takes_the_lowest_pad_on_a_tie() -> None:
+    cal = MemoryPadCalendar.for_network([3])
+    for pad in range(3):
+        cal.reserve(0, pad, 0.0, 10.0)
+    assert cal.earliest_start(0, 0.0, 5.0) == (10.0, 0)
+
+
+def test_reserve_keeps_the_owner() -> None:
+    cal = MemoryPadCalendar.for_network([1])
+    assert cal.reserve(0, 0, 0.0, 1.0).owner == ""
+    res = cal.reserve(0, 0, 2.0, 3.0, owner="r7")
+    assert res.owner == "r7"
+    assert [r.owner for r in cal.reservations()] == ["", "r7"]
+
+
+@pytest.mark.parametrize(("start", "end"), [(0.0, np.inf), (-np.inf, 5.0), (np.nan, 5.0),
+                                            (5.0, 5.0), (6.0, 5.0)])
+def test_reserve_rejects_an_empty_or_unbounded_interval(start, end) -> None:
+    cal = MemoryPadCalendar.for_network([1])
+    with pytest.raises(ValidationError, match=r"reservation interval: got \[.*expected finite"):
+        cal.reserve(0, 0, start, end)
+
+
+def test_reserve_detects_overlap_with_any_earlier_interval() -> None:
+    cal = MemoryPadCalendar.for_network([1])
+    cal.reserve(0, 0, 0.0, 10.0)
+    cal.reserve(0, 0, 20.0, 30.0)
+    with pytest.raises(ValidationError, match=r"overlaps another on station 0 pad 0"):
+        cal.reserve(0, 0, 25.0, 35.0)  # overlaps the second of two earlier reservations
+
+
+def test_reserve_accepts_back_to_back_intervals() -> None:
+    cal = MemoryPadCalendar.for_network([1])
+    cal.reserve(0, 0, 10.0, 20.0)
+    cal.reserve(0, 0, 0.0, 10.0)  # ends where the next starts
+    cal.reserve(0, 0, 20.0, 30.0)  # starts where the previous ends
+    assert cal.busy(0, 0) == ([0.0, 10.0, 20.0], [10.0, 20.0, 30.0])
+
+
+def test_flattened_calendar_is_fresh_after_reserve_release_reserve() -> None:
+    # the cache version must never come back to a value it had after a later change
+    from skyroute.model.pads import flatten_calendar
+
+    cal = MemoryPadCalendar.for_network([1])
+    a = cal.reserve(0, 0, 0.0, 10.0)
+    cal.reserve(0, 0, 20.0, 30.0)
+    cal.flat_arrays()
+    cal.release(a.id)
+    cal.reserve(0, 0, 40.0, 50.0)
+    for mine, ref in zip(cal.flat_arrays(), flatten_calendar(cal), strict=True):
+        np.testing.assert_array_equal(mine, ref)
+    np.testing.assert_array_equal(cal.flat_arrays()[2], [20.0, 40.0])
+
+
+def test_flattened_arrays_are_cached_and_shared_by_a_copy() -> None:
+    cal = MemoryPadCalendar.for_network([2])
+    cal.reserve(0, 1, 0.0, 10.0)
+    flat = cal.flat_arrays()
+    assert cal.flat_arrays() is flat
+    assert cal.copy().flat_arrays() is flat
+    cal.reserve(0, 0, 0.0, 10.0)
+    assert cal.flat_arrays() is not flat
+
+
+def test_flattened_arrays_layout_and_types() -> None:
+    cal = MemoryPadCalendar.for_network([2, 0, 1])
+    cal.reserve(0, 1, 0.0, 10.0)
+    cal.reserve(0, 1, 20.0, 30.0)
+    cal.reserve(2, 0, 5.0, 6.0)
+    pad_base, iv_ptr, iv_start, iv_end = cal.flat_arrays()
+    np.testing.assert_array_equal(pad_base, [0, 2, 2, 3])
+    np.testing.assert_array_equal(iv_ptr, [0, 0, 2, 3])  # one slot per pad, plus one
+    np.testing.assert_array_equal(iv_start, [0.0, 20.0, 5.0])
+    np.testing.assert_array_equal(iv_end, [10.0, 30.0, 6.0])
+    # the compiled planners are typed for these
+    assert pad_base.dtype == np.int64
+    assert iv_ptr.dtype == np.int64
+    assert iv_start.dtype == np.float64
+    assert iv_end.dtype == np.float64
+
+
+def test_utilisation_counts_only_the_window() -> None:
+    cal = MemoryPadCalendar.for_network([1, 1])
+    cal.reserve(0, 0, 0.0, 0.25)
+    cal.reserve(1, 0, 5.0, 6.0)  # outside the window
+    assert cal.utilisation(0.0, 0.5) == 0.25  # 0.25 s busy of 2 pads x 0.5 s
+    assert cal.utilisation(1.0, 2.0) == 0.0
+    assert cal.utilisation(3.0, 3.0) == 0.0
+    assert MemoryPadCalendar.for_network([0]).utilisation(0.0, 10.0) == 0.0
+
+
+def test_background_traffic_bounds_and_messages() -> None:
+    cal = MemoryPadCalendar.for_network([1])
+    assert add_background_traffic(cal, 0, 0.0, (0.0, 1e5)) == 0
+    assert list(cal.reservations()) == []
+    for u in (1.0, 1.5, -0.1):
+        with pytest.raises(ValidationError) as err:
+            add_background_traffic(cal, 0, u, (0.0, 1e5))
+        assert str(err.value) == f"utilisation: got {u!r}, expected a value in [0, 1)"
+    for mean in (0.0, -1.0):
+        with pytest.raises(ValidationError) as err:
+            add_background_traffic(cal, 0, 0.5, (0.0, 1e5), mean_charge_s=mean)
+        assert str(err.value) == f"mean_charge_s: got {mean!r}, expected > 0"
+    # a short mean charge is valid
+    assert add_background_traffic(cal, 0, 0.5, (0.0, 10.0), mean_charge_s=0.5) > 0
+
+
+def test_background_traffic_count_owner_and_default_mean() -> None:
+    cal = MemoryPadCalendar.for_network([2, 3])
+    added = add_background_traffic(cal, 4, 0.4, (0.0, 20_000.0))
+    res = list(cal.reservations())
+    assert added == len(res) > 0
+    assert {r.owner for r in res} == {"background"}
+    same = MemoryPadCalendar.for_network([2, 3])
+    add_background_traffic(same, 4, 0.4, (0.0, 20_000.0), mean_charge_s=1800.0)
+    assert list(same.reservations()) == res
+
+
+def test_background_traffic_starts_mid_charge_on_some_pads() -> None:
+    # At u = 0.5 a fair share of pads are already charging at the window start, and those
+    # charges are partly done (mean remaining time well under the mean charge).
+    mean = 1800.0
+    cal = MemoryPadCalendar.for_network([100] * 10)
+    add_background_traffic(cal, 0, 0.5, (0.0, 20_000.0), mean_charge_s=mean)
+    first = [r for r in cal.reservations() if r.start_s == 0.0]
+    assert 0.26 <= len(first) / 1000 <= 0.56
+    assert float(np.mean([r.end_s for r in first])) < 0.75 * mean
