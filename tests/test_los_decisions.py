@@ -1,0 +1,112 @@
+"""LOS decisions on hand-made networks: each case changes the route or the reason if one step
+of Algorithm 1 is wrong (stops carried into the look-ahead, the take-off and landing in the
+reach test, the charge level it assumes, skipping a neighbour that cannot be used)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from conftest import line_network
+
+from skyroute.model.charging import ExponentialCharging
+from skyroute.model.evaluate import Context
+from skyroute.model.geo import LocalProjection
+from skyroute.model.network import Network
+from skyroute.model.pads import MemoryPadCalendar
+from skyroute.model.pricing import price_segments
+from skyroute.model.request import Request
+from skyroute.model.wind import ConstantWind, WindSeries
+from skyroute.planners import get_planner
+
+
+def _network(xy: list[tuple[float, float]], range_m: float, pads: int = 1) -> Network:
+    proj = LocalProjection(151.2, -33.87)
+    x = np.array([p[0] for p in xy])
+    y = np.array([p[1] for p in xy])
+    lon, lat = proj.inverse(x, y)
+    n = len(xy)
+    return Network.build(
+        projection=proj, name="hand", ids=[f"A{i}" for i in range(n)],
+        names=[f"A{i}" for i in range(n)], lon=lon, lat=lat, altitude_m=np.zeros(n),
+        pads=np.full(n, pads), los_range_m=range_m, clearance_m=5.0,
+    )
+
+
+def _cruise_j_per_m(drone) -> float:
+    return float(price_segments(drone, [1000.0], [math.pi / 2], [0.0], 0.0, 0.0, 0.0)
+                 .energy_j[0]) / 1000.0
+
+
+def _stops(plan) -> list[str]:
+    return [s.station for s in plan.stops]
+
+
+@pytest.mark.parametrize("wind", [ConstantWind(), WindSeries((0.0,), (0.0,), (0.0,))])
+def test_after_a_stop_the_rest_is_flown_through(m100, wind) -> None:
+    # 3 km legs: three in a row break the reserve, two from a full battery do not
+    net = line_network(3000.0, n=4)
+    req = Request("r", "L0", "L3", 0.0, 0.0)
+    plan = get_planner("los").plan(Context(net, m100, wind), req)
+    assert plan.delivered
+    assert plan.route == ("L0", "L1", "L2", "L3")
+    assert _stops(plan) == ["L1"]
+
+
+def test_the_shortest_path_through_station_zero_is_tried(m100) -> None:
+    # station index 0 is the middle of the line, the next hop from the source
+    net = _network([(0.0, 3000.0), (0.0, 0.0), (0.0, 6000.0)], 4500.0)
+    plan = get_planner("los").plan(Context(net, m100), Request("r", "A1", "A2", 0.0, 0.0))
+    assert plan.route == ("A1", "A0", "A2")
+    assert _stops(plan) == []
+
+
+def test_reach_counts_take_off_and_landing(m100) -> None:
+    # the first hop is reachable on cruise plus one of take-off or landing, not both
+    e = m100.usable_j - m100.takeoff_j - m100.landing_j / 2.0
+    net = line_network(e / _cruise_j_per_m(m100), n=3)
+    req = Request("r", "L0", "L2", 0.0, 0.0)
+    plan = get_planner("los").plan(Context(net, m100), req)
+    assert (plan.request, plan.planner, plan.status) == (req, "los", "unsuccessful")
+    assert plan.reason == "no route: no unvisited neighbour of L0 is reachable on the battery"
+
+
+def test_reach_assumes_a_full_battery_at_the_source_and_full_soc_after_a_stop(m100) -> None:
+    # Charging to "full" reaches 0.9. A 75 %-of-capacity hop is reachable from the source
+    # (arrives at 0.25 >= the 0.2 reserve) but not from a stop (0.9 - 0.75 < 0.2).
+    drone = dataclasses.replace(m100, charging=ExponentialCharging(tau_s=1000.0, full_soc=0.9))
+    e = 0.75 * drone.capacity_j - drone.takeoff_j - drone.landing_j
+    net = line_network(e / _cruise_j_per_m(drone), n=4)
+    plan = get_planner("los").plan(Context(net, drone), Request("r", "L0", "L3", 0.0, 0.0))
+    assert plan.reason == "no route: no unvisited neighbour of L1 is reachable on the battery"
+
+
+def _fork(m100, ctx_kwargs=None, drone=None, cal_busy=False):
+    # the source has two neighbours: A1 to the north (lower index) and A2 to the east, on the
+    # way to A4; three 3 km legs in a row break the reserve
+    net = _network([(0.0, 0.0), (0.0, 3000.0), (3000.0, 0.0), (6000.0, 0.0), (9000.0, 0.0)],
+                   4500.0)
+    cal = MemoryPadCalendar.for_network(net.pads)
+    if cal_busy:
+        cal.reserve(1, 0, 0.0, 1e6)
+    ctx = Context(net, drone or m100, calendar=cal, **(ctx_kwargs or {}))
+    return get_planner("los").plan(ctx, Request("r", "A0", "A4", 0.0, 0.0))
+
+
+def test_a_neighbour_the_wind_closes_is_skipped_not_the_end(m100) -> None:
+    # a north wind the airspeed limit cannot fly into closes A0 -> A1
+    drone = dataclasses.replace(m100, max_airspeed_mps=15.0)
+    plan = _fork(m100, {"wind": ConstantWind(8.0, 0.0)}, drone=drone)
+    assert plan.delivered
+    assert plan.route[:2] == ("A0", "A2")
+    assert "A2" in _stops(plan)
+
+
+def test_a_neighbour_whose_stop_is_impossible_is_skipped_not_the_end(m100) -> None:
+    # A1's pad is busy for days: hovering there for it would drain the battery
+    plan = _fork(m100, {"hover_while_waiting": True}, cal_busy=True)
+    assert plan.delivered
+    assert plan.route[:2] == ("A0", "A2")
+    assert "A2" in _stops(plan)
