@@ -49,7 +49,7 @@ MODULES: dict[str, list[str]] = {
                                "test_exhaustive_stops.py"],
     "planners/flagships.py": ["test_planners.py", "test_regressions_cache.py",
                               "test_flagships_weights.py"],
-    "planners/base.py": ["test_planners.py"],
+    "planners/base.py": ["test_planners.py", "test_planner_base.py"],
     "planners/optimal.py": ["test_optimal.py", "test_regressions_proven.py",
                             "test_regressions_planners.py"],
     "simulation/simulator.py": ["test_simulator.py", "test_regressions_simulation.py",
