@@ -29,17 +29,23 @@ class _Recorder:
 def test_commit_reserves_each_charging_stop_under_the_request_id(m100) -> None:
     from skyroute.model.evaluate import Context
 
-    net = line_network(3000.0, n=4)
+    net = line_network(3000.0, n=5)
     ctx = Context(net, m100)
-    req = Request("r9", "L0", "L3", 0.0, 0.0)
-    # a charge at L1, a touch-and-go at L2 (its target is below the charge on arrival)
-    plan = evaluate(ctx, req, [0, 1, 2, 3], {1: 1.0, 2: 0.1})
+    req = Request("r9", "L0", "L4", 0.0, 0.0)
+    # a touch-and-go at L1 (its target is below the charge on arrival), a charge at L2 and a
+    # sub-second top-up at L3
+    first = evaluate(ctx, req, [0, 1, 2, 3, 4], {1: 0.1, 2: 1.0, 3: 0.0})
+    soc3 = first.stops[2].soc_before
+    plan = evaluate(ctx, req, [0, 1, 2, 3, 4], {1: 0.1, 2: 1.0, 3: soc3 + 1e-4})
     assert plan.delivered
+    touch, charge, top_up = plan.stops
+    assert (touch.pad, touch.charge_s) == (-1, 0.0)
+    assert 0.0 < top_up.charge_s < 1.0
     cal = MemoryPadCalendar.for_network(net.pads)
-    assert commit(cal, net, plan) == 1
-    stop = plan.stops[0]
+    assert commit(cal, net, plan) == 2
     assert [(r.station, r.pad, r.start_s, r.end_s, r.owner) for r in cal.reservations()] == [
-        (1, 0, stop.charge_start_s, stop.depart_s, "r9")]
+        (2, 0, charge.charge_start_s, charge.depart_s, "r9"),
+        (3, 0, top_up.charge_start_s, top_up.depart_s, "r9")]
 
 
 def test_commit_skips_an_unsuccessful_plan_even_with_stops(m100) -> None:
