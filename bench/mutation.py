@@ -64,8 +64,13 @@ STATUS = re.compile(r"^\s*(\S+): (killed|survived|timeout|suspicious|no tests|sk
                     re.MULTILINE)
 
 
-def run_module(module: str, tests: list[str], max_children: int) -> dict[str, object]:
-    """Mutate one module in a scratch copy; returns its counts and survivors."""
+def run_module(
+    module: str, tests: list[str], max_children: int, only: list[str] | None = None
+) -> dict[str, object]:
+    """Mutate one module in a scratch copy; returns its counts and survivors.
+
+    ``only``: run just these mutants (e.g. the survivors of an earlier run), not all.
+    """
     scratch = Path(tempfile.mkdtemp(prefix=f"mutmut-{Path(module).stem}-"))
     ignore = shutil.ignore_patterns("__pycache__", "*.egg-info", "mutants")
     shutil.copytree(ROOT / "src", scratch / "src", ignore=ignore)
@@ -87,12 +92,14 @@ def run_module(module: str, tests: list[str], max_children: int) -> dict[str, ob
     env.setdefault("NUMBA_CACHE_DIR", str(NUMBA_CACHE))
     t0 = time.perf_counter()
     with open(scratch / "mutmut.log", "w") as log:
-        subprocess.run([str(mutmut), "run", "--max-children", str(max_children)], cwd=scratch,
-                       stdout=log, stderr=subprocess.STDOUT, env=env, check=False)
+        subprocess.run([str(mutmut), "run", "--max-children", str(max_children), *(only or [])],
+                       cwd=scratch, stdout=log, stderr=subprocess.STDOUT, env=env, check=False)
     wall = time.perf_counter() - t0
     out = subprocess.run([str(mutmut), "results", "--all", "true"], cwd=scratch,
                          capture_output=True, text=True, check=False).stdout
     status = STATUS.findall(out)
+    if only:
+        status = [(name, st) for name, st in status if name in set(only)]
     counts: dict[str, int] = {}
     for _, s in status:
         counts[s] = counts.get(s, 0) + 1
@@ -106,12 +113,16 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("modules", nargs="*", help="modules under src/skyroute (default: all)")
     parser.add_argument("--max-children", type=int, default=2, help="parallel mutant runs")
+    parser.add_argument("--only", type=Path, default=None,
+                        help="re-run just the mutants named in this file (one per line, e.g. a "
+                             "survivors-<module>.txt of an earlier run), for one module")
     args = parser.parse_args()
     modules = args.modules or list(MODULES)
     print("| module | mutants | killed | survived | timeout | other | score % | wall s |")
     print("|---|---|---|---|---|---|---|---|")
     for module in modules:
-        r = run_module(module, MODULES[module], args.max_children)
+        only = args.only.read_text().split() if args.only else None
+        r = run_module(module, MODULES[module], args.max_children, only)
         c: dict[str, int] = r["counts"]  # type: ignore[assignment]
         total = sum(c.values())
         killed, survived, timeout = c.get("killed", 0), c.get("survived", 0), c.get("timeout", 0)
