@@ -186,22 +186,24 @@ def _file_option_cases(tmp: Path) -> list[tuple[list[str], str, str]]:
         (["export", "bluesky", "MISSING", "--out", f"{out}.scn"], "PLAN.json",
          "expected a plan file written by 'skyroute plan --json'"),
         (["sweep", "MISSING", "--out", out], "GRID.toml", "expected a TOML sweep grid"),
+        (["network", "build", "--osm", "MISSING", "--out", f"{out}.geojson"], "--osm",
+         "expected an OpenStreetMap file (.osm.pbf or .osm)"),
     ]
 
 
-@pytest.mark.parametrize("case", range(15))
+@pytest.mark.parametrize("case", range(16))
 def test_a_missing_file_names_its_option_value_and_expectation(tmp_path, capsys, case) -> None:
     args, option, expected = _file_option_cases(tmp_path)[case]
     missing = str(tmp_path / "no-such-file.json")
     line = refused(capsys, *[missing if a == "MISSING" else a for a in args])
     assert line.startswith(f"error: {option} {missing}"), line
-    assert "No such file or directory" in line or "does not exist" in line
+    assert any(m in line for m in ("No such file or directory", "does not exist", "not found"))
     assert expected in line
     assert not (tmp_path / "out").exists()
 
 
 def test_every_missing_file_case_is_run(tmp_path) -> None:
-    assert len(_file_option_cases(tmp_path)) == 15
+    assert len(_file_option_cases(tmp_path)) == 16
 
 
 @pytest.mark.parametrize(

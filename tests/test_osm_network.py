@@ -280,7 +280,7 @@ def test_amsl_zone_without_ground_elevation_is_one_line_exit_2(tmp_path: Path) -
         (["--bbox", "24.95,60.16,24.94,60.18"], "bbox: got 24.95,60.16,24.94,60.18"),
         (["--osm-zones", "castle"], "zone category: unknown name 'castle'"),
         (["--min-height-m", "500"], "no building with a known height >= 500 m"),
-        (["--zones", "missing.json"], "missing.json: cannot read"),
+        (["--zones", "missing.json"], "--zones missing.json: cannot read"),
     ],
 )
 def test_bad_input_is_one_line_exit_2(args: list[str], expected: str, tmp_path: Path) -> None:

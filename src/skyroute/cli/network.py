@@ -16,6 +16,7 @@ from skyroute.cli._options import (
     _emit,
     _load,
     drone_options,
+    file_options,
     make_drone,
     network_option,
     output_file,
@@ -399,7 +400,10 @@ def network_build(
         name=name,
     )
     # "--zones a.json b.json": click gives the first to --zones, the rest as arguments.
-    built = build_osm_network(osm_path, (*zone_files, *more_zone_files), options)
+    zones = (*zone_files, *more_zone_files)
+    named = [("--zones", path, "a UAS-zone file (ED-269 JSON or GeoJSON)") for path in zones]
+    with file_options(("--osm", osm_path, "an OpenStreetMap file (.osm.pbf or .osm)"), *named):
+        built = build_osm_network(osm_path, zones, options)
     save_network(built.network, out, exclusive=not overwrite)
     report = build_report(built)
     report["out"] = out
