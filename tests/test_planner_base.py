@@ -30,12 +30,15 @@ def test_timed_stores_the_wall_time_and_keeps_name_and_doc(m100, monkeypatch) ->
     monkeypatch.setattr(base.time, "perf_counter", lambda: next(ticks))
     req = Request("r", "L0", "L1", 0.0, 0.0)
 
-    def plan(self, ctx, request):
+    me, ctx = object(), object()
+
+    def plan(self, context, request):
         """Doc."""
+        assert (self, context) == (me, ctx)  # both passed through
         return unsuccessful(request, "p", "why")
 
     wrapped = timed(plan)
-    out = wrapped(None, None, req)
+    out = wrapped(me, ctx, req)
     assert out.compute_ms == 250.0
     assert (out.request, out.planner, out.reason) == (req, "p", "why")
     assert (wrapped.__name__, wrapped.__doc__) == ("plan", "Doc.")
