@@ -152,3 +152,48 @@ def test_potentials_on_threads_equal_those_on_one(monkeypatch: pytest.MonkeyPatc
 def test_threads_is_checked() -> None:
     with pytest.raises(ValueError, match="threads: got 0, expected None or an integer >= 1"):
         get_planner("optimal", threads=0)
+
+
+def test_a_trip_the_straight_line_underrates_takes_the_specialised_search(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A trip whose straight line needs less than one battery but which no walk of one battery
+    flies (it needs a stop) is sent to the search specialised to charging to full, and gets the
+    plan of the reference engine; a trip one battery can fly is not."""
+    from skyroute.planners import _full_numba, _optimal_numba
+
+    monkeypatch.setattr(_optimal_numba, "SPECIALISED_MIN_STATIONS", 0)
+    net = _network(1000, 1, 3.0)
+    cal = MemoryPadCalendar.for_network(net.pads)
+    ctx = Context(net, get_drone("m200v2"), ConstantWind(8.0, 30.0), cal)
+    drone = ctx.drone
+    usable = 1.0 - drone.reserve_fraction
+    rng = np.random.default_rng(5)
+    with_pads = np.flatnonzero(net.pads > 0)
+    found: dict[bool, Request] = {}
+    for _ in range(4000):
+        a, b = (int(v) for v in rng.choice(with_pads, 2, replace=False))
+        req = Request(f"p{a}-{b}", net.ids[a], net.ids[b], 0.0, 0.5)
+        need = net.straight_line_m(a, b) * least_energy_per_metre(ctx, req)
+        need = (need + drone.takeoff_j + drone.landing_j) / drone.capacity_j
+        if _optimal_numba.PROBE_NEED * usable < need <= usable:
+            plan = get_planner("optimal").plan(ctx, req)
+            if plan.delivered:
+                found.setdefault(any(leg.kind == "stop" for leg in plan.legs), req)
+        if len(found) == 2:
+            break
+    assert set(found) == {True, False}
+    calls: list[str] = []
+    real = _full_numba.search
+
+    def counting(ctx: Context, request: Request, *args: object) -> object:
+        calls.append(request.id)
+        return real(ctx, request, *args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(_full_numba, "search", counting)
+    for needs_stop, req in found.items():
+        calls.clear()
+        plan = get_planner("optimal").plan(ctx, req)
+        reference = get_planner("optimal", engine="python").plan(ctx, req)
+        assert plan.delivery_time_s == pytest.approx(reference.delivery_time_s, abs=1e-6)
+        assert calls == ([req.id] if needs_stop else [])

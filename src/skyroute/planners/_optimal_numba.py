@@ -31,12 +31,19 @@ from skyroute.planners._bounds import (
 )
 from skyroute.planners._lazy_prices import backward_bounds, lazy_params, price_segment
 from skyroute.planners._pad_kernels import earliest_start, earliest_starts, flatten
+from skyroute.planners._potentials import reachable_on_one_battery
 
 LANDED, STOP, GOAL, DEAD = 1, 2, 4, 8
 SPECIALISED_MIN_STATIONS = 2000
 """From this many stations on, trips that need a stop with charging to full use the search
 specialised to it (:mod:`skyroute.planners._full_numba`); below, its fixed cost per request
 (about 0.1 ms of array set-up around its potentials) exceeds what it saves."""
+PROBE_NEED = 0.7
+"""Trips whose straight line needs more than this share of the usable battery (but no more than
+all of it) are checked for a walk of one battery before the general search is chosen; without
+the check such a trip that does need a stop takes the general search, whose straight-line
+bounds know nothing of stops (hundreds of milliseconds at 100,000 stations, against about one
+hundred for the specialised search)."""
 F_T0, F_S0, F_T1, F_ARR = 0, 1, 2, 3
 I_NODE, I_PARENT, I_SEG, I_FLAGS, I_NEXT = 0, 1, 2, 3, 4
 
@@ -385,12 +392,17 @@ def search(
     per_m = least_energy_per_metre(ctx, request)
     straight_m = net.straight_line_m(src, dst)
     need = (straight_m * per_m + drone.takeoff_j + drone.landing_j) / drone.capacity_j
-    specialised = net.n_stations >= SPECIALISED_MIN_STATIONS
-    if need > 1.0 - drone.reserve_fraction and charging == "full" and specialised:
-        # A stop is unavoidable: the search specialised to charging to full, exact potentials.
+    usable = 1.0 - drone.reserve_fraction
+    if charging == "full" and net.n_stations >= SPECIALISED_MIN_STATIONS:
         from skyroute.planners import _full_numba
 
-        return _full_numba.search(ctx, request, src, dst, max_expansions, threads)
+        # A stop is unavoidable when the straight line already needs more than one battery,
+        # or (checked only when it comes close) when no walk of one battery reaches the
+        # destination: the search specialised to charging to full, with exact potentials.
+        if need > usable or (
+            need > PROBE_NEED * usable and not reachable_on_one_battery(ctx, request, src, dst)
+        ):
+            return _full_numba.search(ctx, request, src, dst, max_expansions, threads)
     seg = net.segments
     params, lazy = lazy_params(ctx, request)
     cached = ctx.cached_prices(request.payload_kg, request.release_s)

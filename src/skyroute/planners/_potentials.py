@@ -255,6 +255,29 @@ def reversed_prices(ctx: Context, request: Request) -> ReversedPrices:
     return found
 
 
+def one_battery_energy(ctx: Context, dst: int, prices: ReversedPrices) -> FloatArray:
+    """Least energy from each station to ``dst`` with its landing [J], searched only up to one
+    battery above the reserve (``inf`` beyond)."""
+    drone = ctx.drone
+    energy = np.full(ctx.network.n_stations, np.inf)
+    energy[dst] = drone.landing_j
+    everywhere = np.ones(ctx.network.n_stations, dtype=np.uint8)
+    limit = (1.0 - drone.reserve_fraction + SOC_TOLERANCE) * drone.capacity_j
+    backward_dijkstra(prices.in_ptr, prices.src_in, prices.energy_in, energy, everywhere, limit)
+    return energy
+
+
+def reachable_on_one_battery(ctx: Context, request: Request, src: int, dst: int) -> bool:
+    """Whether some walk from ``src`` reaches ``dst`` on the full battery it starts with (take-off
+    and landing included, the reserve kept, pad waits irrelevant); if not, a stop is
+    unavoidable. A backward search bounded by one battery (a few milliseconds at 100,000
+    stations)."""
+    drone = ctx.drone
+    energy = one_battery_energy(ctx, dst, reversed_prices(ctx, request))
+    spend = drone.takeoff_j + energy[src]
+    return bool(spend <= (1.0 - drone.reserve_fraction + SOC_TOLERANCE) * drone.capacity_j)
+
+
 @dataclass(frozen=True, slots=True)
 class StopPotentials:
     """Lower bounds on the remaining time from each station to one destination.
@@ -298,16 +321,7 @@ def stop_potentials(
     full = drone.charging.full_soc
     n = net.n_stations
     everywhere = np.ones(n, dtype=np.uint8)
-    energy = np.full(n, np.inf)
-    energy[dst] = drone.landing_j
-    backward_dijkstra(
-        prices.in_ptr,
-        prices.src_in,
-        prices.energy_in,
-        energy,
-        everywhere,
-        (1.0 - reserve + SOC_TOLERANCE) * cap,
-    )
+    energy = one_battery_energy(ctx, dst, prices)
     time = np.full(n, np.inf)
     time[dst] = 0.0
     near = np.isfinite(energy).astype(np.uint8)
