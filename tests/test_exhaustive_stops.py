@@ -13,6 +13,7 @@ from skyroute.model.evaluate import Context, evaluate
 from skyroute.model.geo import LocalProjection
 from skyroute.model.network import Network
 from skyroute.model.pads import MemoryPadCalendar
+from skyroute.model.pricing import price_segments
 from skyroute.model.request import Request
 from skyroute.model.wind import WindSeries
 from skyroute.planners import get_planner
@@ -120,3 +121,20 @@ def test_k_must_be_positive() -> None:
     with pytest.raises(ValidationError) as err:
         ExhaustivePlanner(k=0)
     assert str(err.value) == "k: got 0, expected an integer >= 1"
+
+
+@pytest.mark.parametrize("n", [3, 4])
+def test_take_off_and_landing_decide_whether_a_stop_is_needed(m100, n) -> None:
+    # two legs flown through cost 2 cruise + take-off + landing = usable + take-off / 2: one
+    # more stop is needed, which leaving out either the take-off (at the start or after a stop)
+    # or the landing (at a stop or at the end) would hide
+    j_per_m = float(price_segments(m100, [1000.0], [0.0], [0.0], 0.0, 0.0, 0.0).energy_j[0]) / 1000
+    spacing = (m100.usable_j + m100.takeoff_j / 2 - m100.takeoff_j - m100.landing_j) / 2 / j_per_m
+    net = line_network(spacing, n=n, range_factor=1.2)
+    ctx = Context(net, m100)
+    req = Request("r", "L0", f"L{n - 1}", 0.0, 0.0)
+    path = list(range(n))
+    assert not evaluate(ctx, req, path, dict.fromkeys(range(1, n - 2), 1.0)).delivered
+    stops = best_stops(ctx, req, path)
+    assert stops == tuple(range(1, n - 1))
+    assert evaluate(ctx, req, path, dict.fromkeys(stops, 1.0)).delivered
