@@ -112,30 +112,38 @@ def test_a_neighbour_whose_stop_is_impossible_is_skipped_not_the_end(m100) -> No
     assert "A2" in _stops(plan)
 
 
-def test_the_next_hop_is_scored_at_the_real_departure_time(m100) -> None:
+@pytest.mark.parametrize("hover", [False, True])
+def test_the_next_hop_is_scored_at_the_real_departure_time(m100, hover) -> None:
     # From L1 (after a stop) LOS chooses between A (on the shortest path, its pad free when
     # the drone really gets there) and B (a little longer, free). A's pad is busy just before
     # and some time after the real arrival: a departure from L1 computed too early (the
     # release time or the payload dropped) or too late (the stop priced at another station)
-    # makes the drone wait at A, and B then scores better.
+    # makes the drone wait at A, and B then scores better. With ``hover`` the drone also waits
+    # 100 s at L1, hovering with its payload, which lengthens that charge.
     net = _network([(0.0, 0.0), (0.0, 3500.0), (0.0, 7000.0), (1200.0, 7000.0),
                     (0.0, 10500.0)], 3750.0)
     req = Request("r", "A0", "A4", 1000.0, 0.5)
-    from skyroute.model.evaluate import evaluate
+    from skyroute.model.evaluate import evaluate, make_stop
 
     free = Context(net, m100)
     leg = evaluate(free, Request("p", "A0", "A1", 1000.0, 0.5), [0, 1]).flights[0]
-    depart_l1 = leg.arrive_s + m100.charging.charge_time_s(leg.soc_after, 1.0)
+    cal = MemoryPadCalendar.for_network(net.pads)
+    if hover:
+        cal.reserve(1, 0, 0.0, leg.arrive_s + 100.0)
+    at_l1 = Context(net, m100, calendar=cal.copy(), hover_while_waiting=hover)
+    stop = make_stop(at_l1, 1, leg.arrive_s, leg.soc_after, 1.0, m100.empty_mass_kg + 0.5)
+    assert stop.wait_s == (100.0 if hover else 0.0)
+    depart_l1 = stop.depart_s
     k = net.segment_index(1, 2)
     tt, e, _, _ = free.segment(0.5, depart_l1, k)
     arrive_a = depart_l1 + tt
     charge_a = m100.charging.charge_time_s(
         1.0 - (e + m100.takeoff_j + m100.landing_j) / m100.capacity_j, 1.0)
-    cal = MemoryPadCalendar.for_network(net.pads)
     cal.reserve(0, 0, 1300.0, 20_000.0)  # the source's pad: no stop is made there
     cal.reserve(2, 0, arrive_a - 400.0, arrive_a - 10.0)
     cal.reserve(2, 0, arrive_a + charge_a + 50.0, arrive_a + charge_a + 50_000.0)
-    plan = get_planner("los").plan(Context(net, m100, calendar=cal), req)
+    plan = get_planner("los").plan(Context(net, m100, calendar=cal, hover_while_waiting=hover),
+                                   req)
     assert plan.route == ("A0", "A1", "A2", "A4")
     assert plan.stops[1].wait_s == 0.0
     # without A's reservations the choice is the same; with A blocked all the time, it is B
