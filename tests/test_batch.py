@@ -96,3 +96,16 @@ def test_each_worker_runs_on_one_core(sydney, m200) -> None:
     ctx = Context(sydney, m200)
     plans = plan_batch(_CoreProbe(), ctx, _requests(sydney, 6, seed=2), workers=2, chunk=1)
     assert [p.extra["cores"] for p in plans] == [1] * 6
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_progress_counts_every_plan(sydney, m200, workers) -> None:
+    ctx = Context(sydney, m200)
+    reqs = _requests(sydney, 9, seed=3)
+    seen: list[tuple[int, int]] = []
+    plan_batch(get_planner("dijkstra"), ctx, reqs, workers=workers, chunk=2,
+               progress=lambda done, total: seen.append((done, total)))
+    assert seen[-1] == (9, 9)
+    assert all(total == 9 for _, total in seen)
+    assert [d for d, _ in seen] == sorted(d for d, _ in seen)
+    assert len(seen) == (9 if workers == 1 else 5)

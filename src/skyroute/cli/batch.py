@@ -24,9 +24,6 @@ from skyroute.cli._options import (
 from skyroute.cli._types import SEED, Finite
 from skyroute.cli.plan import prepare_kernels
 
-BLOCK_PER_WORKER = 32
-"""Requests per worker handed out between two progress updates."""
-
 
 @click.command("batch")
 @network_option
@@ -124,9 +121,7 @@ def batch_cmd(
     ctx = Context(net, spec, wind, calendar)
     n_workers = workers or available_workers()
     prepare_kernels()  # compile or load the kernels once, before the workers fork
-    plans = []
     t0 = time.perf_counter()
-    block = BLOCK_PER_WORKER * n_workers
     with Progress(
         TextColumn("planning"),
         BarColumn(),
@@ -136,10 +131,11 @@ def batch_cmd(
         disable=not sys.stderr.isatty(),
     ) as bar:
         task = bar.add_task("plan", total=len(requests))
-        for start in range(0, len(requests), block):
-            chunk = requests[start : start + block]
-            plans.extend(plan_batch(planner, ctx, chunk, workers=n_workers))
-            bar.update(task, completed=len(plans))
+
+        def tick(done: int, total: int) -> None:
+            bar.update(task, completed=done, total=total)
+
+        plans = plan_batch(planner, ctx, requests, workers=n_workers, progress=tick)
     wall = time.perf_counter() - t0
     atomic_write_text(out_path, plans_csv(plans), exclusive=not overwrite)
     delivered = [p for p in plans if p.delivered]

@@ -13,7 +13,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import traceback
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from multiprocessing.connection import Connection
 from typing import Any
 
@@ -66,6 +66,7 @@ def plan_batch(
     requests: Sequence[Request],
     workers: int | None = None,
     chunk: int = 4,
+    progress: Callable[[int, int], None] | None = None,
 ) -> list[Plan]:
     """Plan independent requests in parallel processes; plans in request order.
 
@@ -81,6 +82,8 @@ def plan_batch(
         Processes to use (default: every available core); 1 plans in this process.
     chunk
         Requests handed to a worker at a time.
+    progress
+        Called as ``progress(done, total)`` whenever plans come back (None: not called).
 
     Returns
     -------
@@ -97,7 +100,12 @@ def plan_batch(
     workers = min(workers, max(1, len(requests)))
     methods = multiprocessing.get_all_start_methods()
     if workers == 1 or "fork" not in methods:
-        return [planner.plan(ctx, r) for r in requests]
+        out = []
+        for r in requests:
+            out.append(planner.plan(ctx, r))
+            if progress is not None:
+                progress(len(out), len(requests))
+        return out
     mp = multiprocessing.get_context("fork")
     todo = mp.Queue()
     for start in range(0, len(requests), chunk):
@@ -117,6 +125,7 @@ def plan_batch(
         pipes.append(recv)
         procs.append(proc)
     plans: list[Plan | None] = [None] * len(requests)
+    done = 0
     error = ""
     try:
         from multiprocessing.connection import wait
@@ -138,6 +147,9 @@ def plan_batch(
                 else:
                     for i, plan in msg:
                         plans[i] = plan
+                    done += len(msg)
+                    if progress is not None:
+                        progress(done, len(requests))
     finally:
         for proc in procs:
             proc.join(timeout=5)
