@@ -158,3 +158,21 @@ def test_requests_file_defaults(tmp_path) -> None:
     binary.write_bytes(b"\x89PNG\r\n")
     with pytest.raises(ValidationError, match="PNG image"):
         read_requests(binary)
+
+
+def test_a_wind_series_must_cover_the_earliest_release(tmp_path) -> None:
+    req = tmp_path / "requests.csv"
+    req.write_text(HEADER + "a,S17,S19,2000,0.5\nb,S17,S20,500,0.5\n")
+    wind = tmp_path / "wind.csv"
+    wind.write_text("time_s,speed_mps,from_deg\n1000,5,90\n")
+    out = tmp_path / "plans.csv"
+    code, _, stderr = _run("batch", "--requests", str(req), "--out", str(out), "--wind-file",
+                           str(wind))
+    assert code == 2
+    assert f"--requests {req}: earliest release_s: got 500 s" in stderr
+    assert not out.exists()
+    wind.write_text("time_s,speed_mps,from_deg\n0,5,90\n1500,9,180\n")
+    code, _, stderr = _run("batch", "--requests", str(req), "--out", str(out), "--wind-file",
+                           str(wind), "--workers", "1")
+    assert code == 0, stderr
+    assert len(list(csv.DictReader(io.StringIO(out.read_text())))) == 2

@@ -134,9 +134,14 @@ def output_file(
 
 
 def resolve_wind(
-    speed_mps: float | None, from_deg: float | None, wind_file: str | None, release_s: float
+    speed_mps: float | None,
+    from_deg: float | None,
+    wind_file: str | None,
+    release_s: float,
+    release_field: str = "--release-s",
 ) -> Wind:
-    """The wind of ``--wind-speed``/``--wind-from`` or of ``--wind-file`` (not both)."""
+    """The wind of ``--wind-speed``/``--wind-from`` or of ``--wind-file`` (not both); a series
+    must start by ``release_s``, which the user gave as ``release_field``."""
     from skyroute.model.wind import ConstantWind, WindSeries
 
     if wind_file is None:
@@ -149,7 +154,7 @@ def resolve_wind(
         )
     with file_options(("--wind-file", wind_file, WIND_FILE)):
         series = WindSeries.from_csv(wind_file)
-    series.check_covers(release_s, "--release-s")
+    series.check_covers(release_s, release_field)
     return series
 
 

@@ -107,7 +107,9 @@ def batch_cmd(
     spec = make_drone(drone, energy_model)
     first = min(r.release_s for r in requests)
     last = max(r.release_s for r in requests)
-    wind = resolve_wind(wind_speed, wind_from, wind_file, first)
+    wind = resolve_wind(
+        wind_speed, wind_from, wind_file, first, f"--requests {requests_path}: earliest release_s"
+    )
     for r in requests:
         try:
             validate_request(r, net, spec)
