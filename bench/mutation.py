@@ -23,6 +23,7 @@ decorated functions alone (``@property``, ``@cached_property``, ``@njit``, ``@ti
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import os
 import re
 import shutil
@@ -51,7 +52,7 @@ MODULES: dict[str, list[str]] = {
                               "test_flagships_weights.py"],
     "planners/base.py": ["test_planners.py", "test_planner_base.py"],
     "planners/optimal.py": ["test_optimal.py", "test_regressions_proven.py",
-                            "test_regressions_planners.py"],
+                            "test_regressions_planners.py", "test_optimal_python_engine.py"],
     "simulation/simulator.py": ["test_simulator.py", "test_regressions_simulation.py",
                                 "test_experiment.py"],
     "simulation/workload.py": ["test_regressions_simulation.py", "test_experiment.py"],
@@ -99,7 +100,8 @@ def run_module(
                          capture_output=True, text=True, check=False).stdout
     status = STATUS.findall(out)
     if only:
-        status = [(name, st) for name, st in status if name in set(only)]
+        status = [(name, st) for name, st in status
+                  if any(fnmatch.fnmatchcase(name, pattern) for pattern in only)]
     counts: dict[str, int] = {}
     for _, s in status:
         counts[s] = counts.get(s, 0) + 1
