@@ -24,6 +24,7 @@ from test_oracle_crosscheck import (
     plan_route_stops,
 )
 
+from skyroute.errors import ValidationError
 from skyroute.model.charging import ExponentialCharging
 from skyroute.model.evaluate import Context, evaluate
 from skyroute.model.geo import LocalProjection
@@ -182,3 +183,141 @@ def test_touch_and_go_when_the_battery_is_above_the_charge_target(m100) -> None:
     ref, fast = _plans(ctx, req)
     assert ref.delivered, ref.reason
     assert ref.delivery_time_s == pytest.approx(fast.delivery_time_s, abs=1e-6)
+
+
+# ------------------------------------------------------- options, dispatch, failed plans
+def test_options_are_checked_with_exact_messages() -> None:
+    cases = [
+        ({"charging": "some"}, "charging: got 'some', expected 'full' or 'partial'"),
+        ({"engine": "gpu"}, "engine: got 'gpu', expected 'auto', 'python' or 'numba'"),
+        ({"max_expansions": 0}, "max_expansions: got 0, expected None or an integer >= 1"),
+        ({"threads": 0}, "threads: got 0, expected None or an integer >= 1"),
+    ]
+    for options, message in cases:
+        with pytest.raises(ValidationError) as info:
+            get_planner("optimal", **options)
+        assert str(info.value) == message
+    for ok in ({"max_expansions": 1}, {"threads": 1}, {"charging": "partial"},
+               {"engine": "python"}, {"engine": "numba"}):
+        get_planner("optimal", **ok)
+
+
+def test_partial_charging_needs_a_linear_curve(m100) -> None:
+    drone = dataclasses.replace(m100, charging=ExponentialCharging(tau_s=900.0))
+    ctx = Context(line_network(2000.0, n=3), drone)
+    req = Request("r", "L0", "L2", 0.0, 0.0)
+    for engine in ("auto", "python", "numba"):
+        with pytest.raises(ValidationError) as info:
+            get_planner("optimal", charging="partial", engine=engine).plan(ctx, req)
+        assert str(info.value) == (
+            "charging: 'partial' needs a linear charging model, got ExponentialCharging"
+        )
+    assert get_planner("optimal", charging="full").plan(ctx, req).delivered
+
+
+class _Spy:
+    """Stands in for one engine's search: records its calls, returns or raises as told."""
+
+    def __init__(self, result=None, error: Exception | None = None) -> None:
+        self.calls: list[tuple] = []
+        self.result, self.error = result, error
+
+    def __call__(self, *args):
+        self.calls.append(args)
+        if self.error is not None:
+            raise self.error
+        return self.result
+
+
+@pytest.fixture
+def engines(monkeypatch):
+    """Both engines replaced by spies that find nothing."""
+    from skyroute.planners import _optimal_numba, optimal
+
+    spies = {"python": _Spy(), "numba": _Spy()}
+    monkeypatch.setattr(optimal, "search_python", spies["python"])
+    monkeypatch.setattr(_optimal_numba, "search", spies["numba"])
+    return spies
+
+
+def _custom_curve_drone(m100):
+    @dataclasses.dataclass(frozen=True)
+    class Custom:
+        full_soc: float = 1.0
+        min_seconds_per_soc: float = 2400.0
+
+        def charge_time_s(self, soc_from: float, soc_to: float) -> float:
+            return max(soc_to - soc_from, 0.0) * 2400.0
+
+        def to_dict(self) -> dict:
+            return {"model": "custom"}
+
+    return dataclasses.replace(m100, charging=Custom())
+
+
+@pytest.mark.parametrize(
+    ("engine", "wind", "curve", "expected"),
+    [
+        ("auto", "constant", "linear", "numba"),
+        ("auto", "constant", "exponential", "numba"),
+        ("auto", "series", "linear", "python"),
+        ("auto", "constant", "custom", "python"),
+        ("python", "constant", "linear", "python"),
+        ("numba", "constant", "linear", "numba"),
+    ],
+)
+def test_engine_dispatch(engines, engine, wind, curve, expected, m100) -> None:
+    drone = {
+        "linear": m100,
+        "exponential": dataclasses.replace(m100, charging=ExponentialCharging(tau_s=900.0)),
+        "custom": _custom_curve_drone(m100),
+    }[curve]
+    weather = ConstantWind(3.0, 90.0) if wind == "constant" else WindSeries(
+        (0.0, 1e6), (3.0, 3.0), (90.0, 90.0))
+    net = line_network(2000.0, n=3)
+    ctx = Context(net, drone, weather)
+    req = Request("r", "L0", "L2", 0.0, 0.0)
+    plan = get_planner("optimal", engine=engine, max_expansions=50).plan(ctx, req)
+    other = "python" if expected == "numba" else "numba"
+    assert len(engines[expected].calls) == 1
+    assert engines[other].calls == []
+    args = engines[expected].calls[0]
+    assert args[:6] == (ctx, req, 0, 2, "full", 50)
+    assert plan.status == "unsuccessful"
+    assert plan.reason == "no route: no walk with any stops reaches the destination on this battery"
+    assert plan.request == req
+    assert plan.planner == "optimal"
+
+
+def test_threads_reach_the_compiled_engine(engines, m100) -> None:
+    from skyroute.planners.batch import available_workers
+
+    ctx = Context(line_network(2000.0, n=3), m100)
+    req = Request("r", "L0", "L2", 0.0, 0.0)
+    get_planner("optimal", engine="numba", threads=3).plan(ctx, req)
+    get_planner("optimal", engine="numba").plan(ctx, req)
+    assert [call[6] for call in engines["numba"].calls] == [3, available_workers()]
+
+
+@pytest.mark.parametrize("engine", ["python", "numba"])
+def test_budget_exceeded_in_either_engine_gives_an_unproven_failure(
+    engine, monkeypatch, m100
+) -> None:
+    from skyroute.planners import _optimal_numba, optimal
+    from skyroute.planners._bounds import SearchBudgetExceeded
+
+    spy = _Spy(error=SearchBudgetExceeded(7))
+    if engine == "python":
+        monkeypatch.setattr(optimal, "search_python", spy)
+    else:
+        monkeypatch.setattr(_optimal_numba, "search", spy)
+    ctx = Context(line_network(2000.0, n=3), m100)
+    req = Request("r", "L0", "L2", 0.0, 0.0)
+    plan = get_planner("optimal", engine=engine, charging="partial").plan(ctx, req)
+    assert len(spy.calls) == 1
+    assert spy.calls[0][4] == "partial"
+    assert plan.status == "unsuccessful"
+    assert plan.reason == "search budget: more than 7 labels expanded; no plan proven optimal"
+    assert plan.request == req
+    assert plan.planner == "optimal"
+    assert plan.proven_optimal is False
