@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -17,6 +18,9 @@ from skyroute.io.outputs import check_output_file
 from skyroute.model.bounds import MAX_DISTANCE_SCALE, MAX_WIND_SPEED_MPS
 from skyroute.model.network import Network
 from skyroute.model.wind import Wind
+
+if TYPE_CHECKING:
+    from rich.progress import Progress
 
 
 def network_option(f: Any) -> Any:
@@ -243,3 +247,17 @@ def make_drone(name: str, energy_model: str | None) -> Any:
 
     with file_options(("--energy-model", energy_model, ENERGY_MODEL_FILE)):
         return load_drone(name, energy_model)
+
+
+def planning_bar() -> Progress:
+    """A transient bar of planned requests on stderr, drawn on a terminal only."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    return Progress(
+        TextColumn("planning"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(),
+        transient=True,
+        disable=not sys.stderr.isatty(),
+    )

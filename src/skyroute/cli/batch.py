@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import sys
 import time
 
 import click
@@ -17,6 +16,7 @@ from skyroute.cli._options import (
     overwrite_option,
     planner_tuning,
     planner_tuning_options,
+    planning_bar,
     resolve_wind,
     wind_file_option,
     wind_options,
@@ -88,8 +88,6 @@ def batch_cmd(
     any); nothing is reserved, so the requests do not see each other's stops. For a fleet
     whose stops share the pads, use 'skyroute experiment'.
     """
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
     from skyroute.errors import SkyrouteError, ValidationError
     from skyroute.io.files import atomic_write_text
     from skyroute.io.requests_csv import plans_csv, read_requests
@@ -124,14 +122,7 @@ def batch_cmd(
     n_workers = workers or available_workers()
     prepare_kernels()  # compile or load the kernels once, before the workers fork
     t0 = time.perf_counter()
-    with Progress(
-        TextColumn("planning"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total}"),
-        TimeElapsedColumn(),
-        transient=True,
-        disable=not sys.stderr.isatty(),
-    ) as bar:
+    with planning_bar() as bar:
         task = bar.add_task("plan", total=len(requests))
 
         def tick(done: int, total: int) -> None:

@@ -7,7 +7,7 @@ from typing import Any
 
 import click
 
-from skyroute.cli._options import ENERGY_MODEL_FILE, NETWORK_FILE, file_options
+from skyroute.cli._options import ENERGY_MODEL_FILE, NETWORK_FILE, file_options, planning_bar
 from skyroute.cli._types import SEED, Finite
 from skyroute.io.outputs import check_result_dir
 from skyroute.model.bounds import (
@@ -187,8 +187,6 @@ def experiment_cmd(
     import dataclasses
     import time
 
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
     from skyroute.model.drones import get_drone
     from skyroute.simulation.experiment import preset_config, run_experiment
     from skyroute.simulation.outputs import write_outputs
@@ -233,14 +231,7 @@ def experiment_cmd(
         config.flown_network()  # so does a bad network file
     t0 = time.perf_counter()
     terminal = sys.stderr.isatty()
-    with Progress(
-        TextColumn("planning"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total}"),
-        TimeElapsedColumn(),
-        transient=True,
-        disable=not terminal,
-    ) as bar:
+    with planning_bar() as bar:
         task = bar.add_task("plan", total=config.requests * len(config.planners))
 
         def tick(done: int, total: int) -> None:

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from skyroute.errors import ValidationError, show
-from skyroute.model._files import decode_text, read_bytes
+from skyroute.model._files import read_csv_rows
 from skyroute.model.bounds import MAX_REQUESTS, MAX_TIME_S
 from skyroute.model.plan import Plan, Stop
 from skyroute.model.request import Request
@@ -70,13 +70,7 @@ def read_requests(path: str | Path) -> list[Request]:
     """
     path = Path(path)
     what = f"requests file {path}"
-    text = decode_text(read_bytes(path, what), what)
-    try:
-        reader = csv.DictReader(io.StringIO(text, newline=""))
-        fields = [f for f in (reader.fieldnames or []) if f is not None]
-        rows = list(reader)
-    except csv.Error as exc:
-        raise ValidationError(f"{what}: not a CSV file ({exc})") from None
+    fields, rows = read_csv_rows(path, what)
     missing = [c for c in REQUIRED if c not in fields]
     if missing:
         raise ValidationError(

@@ -1,7 +1,9 @@
-"""Reading a user's JSON file with one clear error for every way it can be unreadable."""
+"""Reading a user's JSON or CSV file with one clear error for every way it can be unreadable."""
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 from pathlib import Path
 from typing import Any
@@ -74,3 +76,24 @@ def read_json(path: str | Path, what: str) -> Any:
     """Read and parse a JSON file (see :func:`read_bytes`, :func:`decode_text`)."""
     p = Path(path)
     return parse_json(decode_text(read_bytes(p, what), what), what)
+
+
+def read_csv_rows(
+    path: Path, what: str, limit: int = MAX_INPUT_FILE_BYTES
+) -> tuple[list[str], list[dict[str, str]]]:
+    """The header and the rows (column -> text) of a UTF-8 CSV file.
+
+    Raises
+    ------
+    ValidationError
+        Naming ``what`` for a folder, an unreadable, oversized, binary or non-UTF-8 file, or
+        text that is not CSV.
+    """
+    text = decode_text(read_bytes(path, what, limit), what)
+    try:
+        reader = csv.DictReader(io.StringIO(text, newline=""))
+        fields = [f for f in (reader.fieldnames or []) if f is not None]
+        rows = list(reader)
+    except csv.Error as exc:
+        raise ValidationError(f"{what}: not a CSV file ({exc})") from None
+    return fields, rows

@@ -16,8 +16,6 @@ relative wind on a segment of heading ``beta`` is ``alpha = theta - beta`` wrapp
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from bisect import bisect_right
 from dataclasses import dataclass
@@ -29,7 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from skyroute.errors import ValidationError, show
-from skyroute.model._files import decode_text, read_bytes
+from skyroute.model._files import read_csv_rows
 from skyroute.model.bounds import MAX_TIME_S
 
 MAX_WIND_FILE_BYTES = 64 * 1024 * 1024
@@ -226,13 +224,7 @@ class WindSeries:
         """
         path = Path(path)
         what = f"wind file {path}"
-        text = decode_text(read_bytes(path, what, MAX_WIND_FILE_BYTES), what)
-        try:
-            reader = csv.DictReader(io.StringIO(text, newline=""))
-            fields = [f for f in (reader.fieldnames or []) if f is not None]
-            rows = list(reader)
-        except csv.Error as exc:
-            raise ValidationError(f"{what}: not a CSV file ({exc})") from None
+        fields, rows = read_csv_rows(path, what, MAX_WIND_FILE_BYTES)
         if len(rows) > MAX_WIND_ROWS:
             raise ValidationError(f"{what}: {len(rows)} rows, expected at most {MAX_WIND_ROWS}")
         for col in ("speed_mps", "from_deg"):

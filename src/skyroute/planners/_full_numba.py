@@ -271,15 +271,16 @@ def search(
     dst: int,
     max_expansions: int | None = None,
     threads: int = 1,
+    energy: np.ndarray | None = None,
 ) -> tuple[list[int], dict[int, float], float] | None:
     """Run the compiled search; ``(route, stops, label arrival time)`` or None.
 
-    ``threads``: threads for the potentials (see ``_potentials.stop_potentials``).
+    ``threads`` and ``energy`` are passed to the potentials (``_potentials.stop_potentials``).
     """
     net, drone = ctx.network, ctx.drone
     seg = net.segments
     prices = reversed_prices(ctx, request)
-    pot = stop_potentials(ctx, request, dst, prices, threads)
+    pot = stop_potentials(ctx, request, dst, prices, threads, energy)
     pad_base, iv_ptr, iv_start, iv_end = flatten(ctx.pads)
     ch = drone.charging
     exp_tau = 0.0 if isinstance(ch, LinearCharging) else ch.min_seconds_per_soc

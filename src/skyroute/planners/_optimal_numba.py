@@ -31,7 +31,11 @@ from skyroute.planners._bounds import (
 )
 from skyroute.planners._lazy_prices import backward_bounds, lazy_params, price_segment
 from skyroute.planners._pad_kernels import earliest_start, earliest_starts, flatten
-from skyroute.planners._potentials import reachable_on_one_battery
+from skyroute.planners._potentials import (
+    one_battery_energy,
+    reachable_on_one_battery,
+    reversed_prices,
+)
 
 LANDED, STOP, GOAL, DEAD = 1, 2, 4, 8
 SPECIALISED_MIN_STATIONS = 2000
@@ -399,10 +403,13 @@ def search(
         # A stop is unavoidable when the straight line already needs more than one battery,
         # or (checked only when it comes close) when no walk of one battery reaches the
         # destination: the search specialised to charging to full, with exact potentials.
-        if need > usable or (
-            need > PROBE_NEED * usable and not reachable_on_one_battery(ctx, request, src, dst)
-        ):
-            return _full_numba.search(ctx, request, src, dst, max_expansions, threads)
+        energy = None
+        stop = need > usable
+        if not stop and need > PROBE_NEED * usable:
+            energy = one_battery_energy(ctx, dst, reversed_prices(ctx, request))
+            stop = not reachable_on_one_battery(ctx, src, energy)
+        if stop:
+            return _full_numba.search(ctx, request, src, dst, max_expansions, threads, energy)
     seg = net.segments
     params, lazy = lazy_params(ctx, request)
     cached = ctx.cached_prices(request.payload_kg, request.release_s)

@@ -40,7 +40,7 @@ SHRINK = 1.0 - 1e-9
 true remaining time."""
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _sift_up(heap: np.ndarray, pos: np.ndarray, key: np.ndarray, i: int) -> None:
     node = heap[i]
     k = key[node]
@@ -56,7 +56,7 @@ def _sift_up(heap: np.ndarray, pos: np.ndarray, key: np.ndarray, i: int) -> None
     pos[node] = i
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _sift_down(heap: np.ndarray, pos: np.ndarray, key: np.ndarray, i: int, size: int) -> None:
     node = heap[i]
     k = key[node]
@@ -74,6 +74,30 @@ def _sift_down(heap: np.ndarray, pos: np.ndarray, key: np.ndarray, i: int, size:
         i = c
     heap[i] = node
     pos[node] = i
+
+
+@njit(cache=True, nogil=True)
+def _pop(heap: np.ndarray, pos: np.ndarray, key: np.ndarray, size: int) -> tuple[int, int]:
+    """Remove the station with the least ``key`` from the indexed heap; ``(it, new size)``."""
+    v = heap[0]
+    size -= 1
+    pos[v] = -1
+    if size > 0:
+        heap[0] = heap[size]
+        pos[heap[0]] = 0
+        _sift_down(heap, pos, key, 0, size)
+    return v, size
+
+
+@njit(cache=True, nogil=True)
+def _lowered(heap: np.ndarray, pos: np.ndarray, key: np.ndarray, u: int, size: int) -> int:
+    """Insert ``u`` or restore the heap after its ``key`` was lowered; the new size."""
+    if pos[u] < 0:
+        heap[size] = u
+        pos[u] = size
+        size += 1
+    _sift_up(heap, pos, key, pos[u])
+    return size
 
 
 @njit(cache=True, nogil=True)
@@ -106,19 +130,10 @@ def backward_dijkstra(
     size = 0
     for v in range(n):
         if math.isfinite(dist[v]):
-            heap[size] = v
-            pos[v] = size
-            size += 1
-            _sift_up(heap, pos, dist, size - 1)
+            size = _lowered(heap, pos, dist, v, size)
     while size > 0:
-        v = heap[0]
-        size -= 1
-        pos[v] = -1
+        v, size = _pop(heap, pos, dist, size)
         done[v] = 1
-        if size > 0:
-            heap[0] = heap[size]
-            pos[heap[0]] = 0
-            _sift_down(heap, pos, dist, 0, size)
         d = dist[v]
         for idx in range(in_ptr[v], in_ptr[v + 1]):
             u = src_in[idx]
@@ -127,11 +142,7 @@ def backward_dijkstra(
             nd = d + w_in[idx]
             if nd < dist[u] and nd <= limit:
                 dist[u] = nd
-                if pos[u] < 0:
-                    heap[size] = u
-                    pos[u] = size
-                    size += 1
-                _sift_up(heap, pos, dist, pos[u])
+                size = _lowered(heap, pos, dist, u, size)
 
 
 @njit(cache=True, nogil=True)
@@ -163,18 +174,10 @@ def battery_count(
     count[dst] = 1
     used[dst] = landing_j
     key[dst] = scale + landing_j
-    heap[0] = dst
-    pos[dst] = 0
-    size = 1
+    size = _lowered(heap, pos, key, dst, 0)
     while size > 0:
-        v = heap[0]
-        size -= 1
-        pos[v] = -1
+        v, size = _pop(heap, pos, key, size)
         done[v] = 1
-        if size > 0:
-            heap[0] = heap[size]
-            pos[heap[0]] = 0
-            _sift_down(heap, pos, key, 0, size)
         c, e = count[v], used[v]
         for idx in range(in_ptr[v], in_ptr[v + 1]):
             u = src_in[idx]
@@ -192,11 +195,7 @@ def battery_count(
                 key[u] = nk
                 count[u] = nc
                 used[u] = ne
-                if pos[u] < 0:
-                    heap[size] = u
-                    pos[u] = size
-                    size += 1
-                _sift_up(heap, pos, key, pos[u])
+                size = _lowered(heap, pos, key, u, size)
     return count, used
 
 
@@ -267,13 +266,11 @@ def one_battery_energy(ctx: Context, dst: int, prices: ReversedPrices) -> FloatA
     return energy
 
 
-def reachable_on_one_battery(ctx: Context, request: Request, src: int, dst: int) -> bool:
-    """Whether some walk from ``src`` reaches ``dst`` on the full battery it starts with (take-off
-    and landing included, the reserve kept, pad waits irrelevant); if not, a stop is
-    unavoidable. A backward search bounded by one battery (a few milliseconds at 100,000
-    stations)."""
+def reachable_on_one_battery(ctx: Context, src: int, energy: FloatArray) -> bool:
+    """Whether some walk from ``src`` reaches the destination on the full battery it starts
+    with (take-off and landing included, the reserve kept); if not, a stop is unavoidable.
+    ``energy`` is :func:`one_battery_energy` of that destination."""
     drone = ctx.drone
-    energy = one_battery_energy(ctx, dst, reversed_prices(ctx, request))
     spend = drone.takeoff_j + energy[src]
     return bool(spend <= (1.0 - drone.reserve_fraction + SOC_TOLERANCE) * drone.capacity_j)
 
@@ -307,21 +304,28 @@ class StopPotentials:
 
 
 def stop_potentials(
-    ctx: Context, request: Request, dst: int, prices: ReversedPrices, threads: int = 1
+    ctx: Context,
+    request: Request,
+    dst: int,
+    prices: ReversedPrices,
+    threads: int = 1,
+    energy: FloatArray | None = None,
 ) -> StopPotentials:
     """The backward searches of the module docstring, for charging to full.
 
-    ``charge_s`` and ``stops_s`` bound the time after the next stop; the engine combines
-    them with the charge that stop needs (see ``docs/optimal.md``). With ``threads > 1`` and
-    at least ``PARALLEL_MIN_STATIONS`` stations, the two whole-network searches (``charge`` and
-    the battery count) run on that many threads (the results do not depend on it).
+    ``charge_s`` bounds the time after the next stop; the engine combines it with the charge
+    that stop needs (see ``docs/optimal.md``). With ``threads > 1`` and at least
+    ``PARALLEL_MIN_STATIONS`` stations, the two whole-network searches (``charge`` and the
+    battery count) run on that many threads (the results do not depend on it). ``energy``:
+    :func:`one_battery_energy` of ``dst`` if already computed.
     """
     net, drone = ctx.network, ctx.drone
     cap, reserve = drone.capacity_j, drone.reserve_fraction
     full = drone.charging.full_soc
     n = net.n_stations
     everywhere = np.ones(n, dtype=np.uint8)
-    energy = one_battery_energy(ctx, dst, prices)
+    if energy is None:
+        energy = one_battery_energy(ctx, dst, prices)
     time = np.full(n, np.inf)
     time[dst] = 0.0
     near = np.isfinite(energy).astype(np.uint8)
