@@ -19,7 +19,7 @@ from skyroute.io.geozones import (
     parse_geojson_zones,
     read_zones,
 )
-from skyroute.model.airspace import VerticalLimits
+from skyroute.model.vertical_limits import VerticalLimits
 
 SAMPLE = Path(__file__).resolve().parents[1] / "examples" / "helsinki" / "zones.ed269.json"
 FT = 0.3048

@@ -11,7 +11,7 @@ import shapely
 
 from skyroute.errors import NetworkFileError, ValidationError
 from skyroute.io.geojson import network_from_geojson, network_to_geojson
-from skyroute.model.airspace import VerticalLimits
+from skyroute.model.vertical_limits import VerticalLimits
 from skyroute.model.geo import LocalProjection
 from skyroute.model.network import Network
 

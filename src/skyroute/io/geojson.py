@@ -12,7 +12,7 @@ Collection-level ``properties`` (a foreign member) may set ``name``, ``los_range
 the straight line between rooftops) and ``ground_elevation_m`` (the ground's height above mean
 sea level [m], required when a zone limit is AMSL). Station altitudes are heights above the
 ground. A zone blocks a segment, or rules out a station, only where their altitude bands meet
-(:mod:`skyroute.model.airspace`).
+(:mod:`skyroute.model.vertical_limits`).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from skyroute.errors import NetworkFileError, ValidationError, show
 from skyroute.io import _validate as v
 from skyroute.io.files import atomic_write_text
 from skyroute.model._files import decode_text, parse_json, read_bytes
-from skyroute.model.airspace import VerticalLimits
+from skyroute.model.vertical_limits import VerticalLimits
 from skyroute.model.network import DEFAULT_CLEARANCE_M, DEFAULT_LOS_RANGE_M, Network
 
 EMBEDDED = ("sydney-cbd",)

@@ -39,7 +39,7 @@ import shapely
 from shapely.validation import explain_validity
 
 from skyroute.errors import GeozoneFileError, ValidationError
-from skyroute.model.airspace import VerticalLimits
+from skyroute.model.vertical_limits import VerticalLimits
 
 CIRCLE_VERTICES = 64
 """Vertices of the polygon drawn around a circular zone."""

@@ -30,7 +30,7 @@ import shapely
 from skyroute.errors import ValidationError
 from skyroute.io.geozones import ZoneSet, read_zones
 from skyroute.io.osm import DEFAULT_STOREY_HEIGHT_M, DEFAULT_ZONE_CATEGORIES, OsmExtract, read_osm
-from skyroute.model.airspace import VerticalLimits, points_in_zones, segment_bands
+from skyroute.model.vertical_limits import VerticalLimits, points_in_zones, segment_bands
 from skyroute.model.geo import LocalProjection
 from skyroute.model.network import (
     DEFAULT_CLEARANCE_M,

@@ -1,9 +1,9 @@
 """The model: what a skyway network, a drone and a delivery are, and what a plan costs.
 
 Owns the geometry and the network (stations, segments, no-fly zones and their vertical limits
-in ``airspace``, synthetic networks, station siting in ``siting``), wind,
+in ``vertical_limits``, synthetic networks, station siting in ``siting``), wind,
 energy models (the physics model and the registry of model kinds), segment pricing, charging,
-drones, pad calendars, requests, plans and the one evaluator that turns a route and its stop
+drones, pad calendars, the airspace calendar of booked flights, requests, plans and the one evaluator that turns a route and its stop
 decisions into a :class:`~skyroute.model.plan.Plan` (SPEC sections 1-5).
 
 May import: :mod:`skyroute.errors` and third-party libraries only. Every other layer builds on

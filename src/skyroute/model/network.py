@@ -20,7 +20,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from skyroute.errors import StationNotFound, ValidationError
-from skyroute.model.airspace import UNLIMITED, VerticalLimits, bands_meet, segment_bands
+from skyroute.model.vertical_limits import UNLIMITED, VerticalLimits, bands_meet, segment_bands
 from skyroute.model.bounds import MAX_PADS_PER_STATION, MIN_STATION_SPACING_M
 from skyroute.model.geo import LocalProjection, heading_rad
 
@@ -114,7 +114,7 @@ def blocked_pairs(
     ``query(..., predicate="intersects")``. With ``pair_bands`` (lowest and highest altitude
     of each pair's flight) and ``zone_bands`` (each zone's lower and upper limit, same frame
     [m]), a line that crosses a zone blocks the pair only if the two bands meet
-    (:mod:`skyroute.model.airspace`).
+    (:mod:`skyroute.model.vertical_limits`).
     """
     mask = np.zeros(pairs.shape[0], dtype=bool)
     if not len(zones_m) or not pairs.shape[0]:
