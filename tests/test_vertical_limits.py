@@ -11,9 +11,9 @@ import shapely
 
 from skyroute.errors import NetworkFileError, ValidationError
 from skyroute.io.geojson import network_from_geojson, network_to_geojson
-from skyroute.model.vertical_limits import VerticalLimits
 from skyroute.model.geo import LocalProjection
 from skyroute.model.network import Network
+from skyroute.model.vertical_limits import VerticalLimits
 
 PROJ = LocalProjection(24.94, 60.17)
 

@@ -10,9 +10,9 @@ import shapely
 from shapely.validation import explain_validity
 
 from skyroute.errors import ValidationError, show
-from skyroute.model.vertical_limits import REFERENCES, VerticalLimits, bands_meet
 from skyroute.model.bounds import MAX_PADS_PER_STATION
 from skyroute.model.geo import LocalProjection
+from skyroute.model.vertical_limits import REFERENCES, VerticalLimits, bands_meet
 
 
 def feature_label(i: int, props: dict[str, Any]) -> str:

@@ -31,8 +31,8 @@ from skyroute.errors import NetworkFileError, ValidationError, show
 from skyroute.io import _validate as v
 from skyroute.io.files import atomic_write_text
 from skyroute.model._files import decode_text, parse_json, read_bytes
-from skyroute.model.vertical_limits import VerticalLimits
 from skyroute.model.network import DEFAULT_CLEARANCE_M, DEFAULT_LOS_RANGE_M, Network
+from skyroute.model.vertical_limits import VerticalLimits
 
 EMBEDDED = ("sydney-cbd",)
 """Names of the networks shipped with the package."""

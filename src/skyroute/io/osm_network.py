@@ -30,7 +30,6 @@ import shapely
 from skyroute.errors import ValidationError
 from skyroute.io.geozones import ZoneSet, read_zones
 from skyroute.io.osm import DEFAULT_STOREY_HEIGHT_M, DEFAULT_ZONE_CATEGORIES, OsmExtract, read_osm
-from skyroute.model.vertical_limits import VerticalLimits, points_in_zones, segment_bands
 from skyroute.model.geo import LocalProjection
 from skyroute.model.network import (
     DEFAULT_CLEARANCE_M,
@@ -40,6 +39,7 @@ from skyroute.model.network import (
     candidate_pairs,
 )
 from skyroute.model.siting import greedy_coverage
+from skyroute.model.vertical_limits import VerticalLimits, points_in_zones, segment_bands
 
 DEFAULT_PADS = 2
 """Pads per station when not given."""

@@ -15,9 +15,10 @@ from typing import Any
 
 import numpy as np
 
+from skyroute.model.airspace import AirspaceCalendar, leg_conflicts
 from skyroute.model.drones import DroneSpec
 from skyroute.model.network import Network
-from skyroute.model.pads import MemoryPadCalendar, PadCalendar
+from skyroute.model.pads import MemoryPadCalendar, PadCalendar, earliest_stay
 from skyroute.model.plan import Flight, Leg, Plan, Stop
 from skyroute.model.pricing import SegmentPrices, price_segments
 from skyroute.model.request import Request
@@ -46,6 +47,9 @@ class Context:
         Pad reservations (empty by default).
     hover_while_waiting
         If True a waiting drone hovers and drains hover power; by default it waits landed.
+    airspace
+        Booked flights a plan must not meet (None: the air is not checked, as in the seed's
+        model).
 
     Notes
     -----
@@ -60,6 +64,7 @@ class Context:
     wind: Wind = field(default_factory=ConstantWind)
     calendar: PadCalendar | None = None
     hover_while_waiting: bool = False
+    airspace: AirspaceCalendar | None = None
     _prices: dict[tuple[float, int], SegmentPrices] = field(
         default_factory=dict, init=False, repr=False
     )
@@ -159,10 +164,19 @@ class Context:
             self._memo[key] = compute()
         return self._memo[key]
 
-    def with_calendar(self, calendar: PadCalendar) -> Context:
-        """The same context over another calendar (sharing the price cache, which does not
-        depend on the pads)."""
-        other = Context(self.network, self.drone, self.wind, calendar, self.hover_while_waiting)
+    @property
+    def airspace_busy(self) -> bool:
+        """True when the context has booked flights to keep clear of."""
+        return self.airspace is not None and not self.airspace.is_empty()
+
+    def with_calendar(
+        self, calendar: PadCalendar, airspace: AirspaceCalendar | None = None
+    ) -> Context:
+        """The same context over other calendars (sharing the price cache, which depends on
+        neither the pads nor the booked flights)."""
+        other = Context(
+            self.network, self.drone, self.wind, calendar, self.hover_while_waiting, airspace
+        )
         object.__setattr__(other, "_prices", self._prices)
         object.__setattr__(other, "_single", self._single)
         return other
@@ -208,6 +222,7 @@ def evaluate(
     route: Sequence[int],
     stops: Mapping[int, float] | None = None,
     planner: str = "",
+    departures: Mapping[int, float] | None = None,
 ) -> Plan:
     """Fly a route with the given stops and return the resulting plan.
 
@@ -224,12 +239,16 @@ def evaluate(
         ``1 .. len(route) - 2``). Positions not listed are flown through without landing.
     planner
         Name recorded in the plan.
+    departures
+        Route position -> earliest departure requested there [s]: position 0 delays the
+        take-off at the source (a ground delay), a stop position holds the drone on its pad
+        after charging (docs/model.md, airspace). Flown-through positions cannot hold.
 
     Returns
     -------
     Plan
         Delivered, or unsuccessful with the reason (no segment, wind, battery depletion,
-        no pad). The request starts with a full battery at its release time.
+        no pad, airspace). The request starts with a full battery at its release time.
     """
     net, drone = ctx.network, ctx.drone
     stops = dict(stops or {})
@@ -252,10 +271,20 @@ def evaluate(
                 legs,
                 ids,
             )
+    holds = dict(departures or {})
+    for pos in holds:
+        if pos != 0 and pos not in stops:
+            return _fail(
+                request,
+                planner,
+                f"bad departure position {pos}: a drone waits only at its source or at a stop",
+                legs,
+                ids,
+            )
     capacity = drone.capacity_j
     reserve = drone.reserve_fraction
     mass = drone.empty_mass_kg + request.payload_kg
-    t = float(request.release_s)
+    t = max(float(request.release_s), holds.get(0, -math.inf))
     soc = 1.0
     landed = True
     energy = 0.0
@@ -302,12 +331,15 @@ def evaluate(
         t, soc, landed = t + dt, soc_after, lands
         if (i + 1) in stops:
             target = min(max(stops[i + 1], soc), drone.charging.full_soc)
-            stop = make_stop(ctx, v, t, soc, target, mass)
+            stop = make_stop(ctx, v, t, soc, target, mass, holds.get(i + 1, -math.inf))
             if isinstance(stop, str):
                 return _fail(request, planner, stop, legs, ids)
             legs.append(stop)
             energy += stop.wait_energy_j
             t, soc = stop.depart_s, stop.soc_after
+    met = airspace_conflict(ctx, legs)
+    if met:
+        return _fail(request, planner, met, legs, ids)
     return Plan(
         request=request,
         planner=planner,
@@ -320,14 +352,44 @@ def evaluate(
     )
 
 
+def airspace_conflict(ctx: Context, legs: Sequence[Leg]) -> str:
+    """The first booked flight the legs meet, as an ``airspace: ...`` reason, or ``""``."""
+    if not ctx.airspace_busy:
+        return ""
+    assert ctx.airspace is not None
+    net = ctx.network
+    for leg in legs:
+        if not isinstance(leg, Flight):
+            continue
+        k = net.segment_index(net.index(leg.origin), net.index(leg.target))
+        met = leg_conflicts(ctx.airspace, k, leg.depart_s, leg.arrive_s)
+        if met:
+            c = met[0]
+            return (
+                f"airspace: {leg.origin}->{leg.target} departing at {leg.depart_s:.1f} s meets "
+                f"booked flight {c.owner} ({c.kind}, {c.resource})"
+            )
+    return ""
+
+
 def make_stop(
-    ctx: Context, station: int, t: float, soc: float, target: float, mass_kg: float
+    ctx: Context,
+    station: int,
+    t: float,
+    soc: float,
+    target: float,
+    mass_kg: float,
+    depart_s: float = -math.inf,
 ) -> Stop | str:
     """A stop at ``station`` landing at ``t`` [s] with ``soc``, charging up to ``target``.
 
-    The charge starts at the earliest time a pad can take all of it. Returns the reason as a
-    string when the stop is impossible (no pad, or the battery drains while hovering).
+    The charge starts at the earliest time a pad can take the whole stay: the charge and, when
+    ``depart_s`` is later than the charge's end, the hold on the pad until ``depart_s``
+    (docs/model.md). Returns the reason as a string when the stop is impossible (no pad, or
+    the battery drains while hovering).
     """
+    if depart_s > t and not ctx.hover_while_waiting:
+        return _holding_stop(ctx, station, t, soc, target, depart_s)
     net, drone = ctx.network, ctx.drone
     pads = ctx.pads
     sid = net.ids[station]
@@ -371,4 +433,32 @@ def make_stop(
         target,
         wait_energy_j=wait_energy,
         charge_start_s=start,
+    )
+
+
+def _holding_stop(
+    ctx: Context, station: int, t: float, soc: float, target: float, depart_s: float
+) -> Stop | str:
+    """A landed stop that charges to ``target`` and holds on its pad until ``depart_s``."""
+    sid = ctx.network.ids[station]
+    if ctx.pads.pad_count(station) < 1:
+        return f"no pad: station {sid} has no recharging pad"
+    target = max(target, soc)
+    duration = ctx.drone.charging.charge_time_s(soc, target) if target > soc else 0.0
+    start, pad = earliest_stay(ctx.pads, station, t, duration, depart_s)
+    if not math.isfinite(start):
+        return f"no pad: no pad at {sid} is free for a {duration:.0f} s charge and a hold"
+    end = start + duration
+    depart = max(end, depart_s)
+    return Stop(
+        sid,
+        t,
+        start - t,
+        duration,
+        depart,
+        pad,
+        soc,
+        target,
+        charge_start_s=start,
+        hold_s=depart - end,
     )

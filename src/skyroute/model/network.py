@@ -20,9 +20,9 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from skyroute.errors import StationNotFound, ValidationError
-from skyroute.model.vertical_limits import UNLIMITED, VerticalLimits, bands_meet, segment_bands
 from skyroute.model.bounds import MAX_PADS_PER_STATION, MIN_STATION_SPACING_M
 from skyroute.model.geo import LocalProjection, heading_rad
+from skyroute.model.vertical_limits import UNLIMITED, VerticalLimits, bands_meet, segment_bands
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]

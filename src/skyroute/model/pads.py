@@ -112,6 +112,40 @@ def earliest_fit(
     return cand
 
 
+def earliest_stay(
+    calendar: PadCalendar, station: int, t_s: float, charge_s: float, depart_s: float
+) -> tuple[float, int]:
+    """Earliest start of a stay that charges ``charge_s`` and holds until ``depart_s``.
+
+    A drone landing at ``t_s`` needs a pad over ``[t', max(t' + charge_s, depart_s))``; ``t'``
+    is the earliest time ``>= t_s`` at which some pad is free for that whole stay (no
+    preemption; ties to the lowest pad). In one free interval ``[g0, g1)`` of a pad the best
+    start is ``max(t_s, g0)``, feasible when both the charge's end and ``depart_s`` are
+    ``<= g1`` (docs/model.md, airspace).
+
+    Returns
+    -------
+    tuple of float and int
+        ``(t', pad)``, or ``(inf, -1)`` when the station has no pad.
+    """
+    best, best_pad = math.inf, -1
+    for pad in range(calendar.pad_count(station)):
+        starts, ends = calendar.busy(station, pad)
+        k = bisect_right(ends, t_s)  # reservations ending by t_s leave the pad free after
+        gap_start = ends[k - 1] if k else -math.inf
+        while True:
+            begin = max(t_s, gap_start)
+            if begin >= best:
+                break
+            s = starts[k] if k < len(starts) else math.inf
+            if begin + charge_s <= s and depart_s <= s:
+                best, best_pad = begin, pad
+                break
+            gap_start = ends[k]
+            k += 1
+    return best, best_pad
+
+
 @dataclass(slots=True)
 class MemoryPadCalendar:
     """In-memory pad calendar.

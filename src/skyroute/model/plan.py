@@ -64,7 +64,7 @@ class Stop:
     charge_s
         Time charging [s].
     depart_s
-        Take-off time ``arrive_s + wait_s + charge_s`` [s].
+        Take-off time ``arrive_s + wait_s + charge_s + hold_s`` [s].
     pad
         Pad used (-1 if no charge was needed).
     soc_before, soc_after
@@ -74,6 +74,8 @@ class Stop:
     charge_start_s
         When charging starts on the pad (``arrive_s + wait_s`` up to rounding) [s]; the pad is
         busy over ``[charge_start_s, depart_s)``.
+    hold_s
+        Time held on the pad after charging, until the air is free [s].
     """
 
     station: str
@@ -86,6 +88,7 @@ class Stop:
     soc_after: float
     wait_energy_j: float = 0.0
     charge_start_s: float = math.nan
+    hold_s: float = 0.0
 
     kind: Literal["stop"] = "stop"
 
@@ -183,6 +186,17 @@ class Plan:
     def wait_s(self) -> float:
         """Total time waiting for pads [s]."""
         return sum(s.wait_s for s in self.stops)
+
+    @property
+    def hold_s(self) -> float:
+        """Total time held on pads after charging, for the air to be free [s]."""
+        return sum(s.hold_s for s in self.stops)
+
+    @property
+    def ground_delay_s(self) -> float:
+        """Time between release and take-off at the source [s] (0 without flights)."""
+        flights = self.flights
+        return flights[0].depart_s - self.request.release_s if flights else 0.0
 
     @property
     def charge_s(self) -> float:

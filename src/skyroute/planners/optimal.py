@@ -40,6 +40,7 @@ from skyroute.model.evaluate import SOC_TOLERANCE, Context, evaluate, unsuccessf
 from skyroute.model.plan import Plan
 from skyroute.model.request import Request, validate_request
 from skyroute.model.wind import ConstantWind
+from skyroute.planners._airspace_search import AirspaceSearch
 from skyroute.planners._bounds import (
     EPS_S,
     EPS_T,
@@ -49,7 +50,7 @@ from skyroute.planners._bounds import (
     SearchBudgetExceeded,
     lower_bounds,
 )
-from skyroute.planners._exactness import proven_optimal
+from skyroute.planners._exactness import ARRIVAL_TOLERANCE_S, proven_optimal, wind_is_constant
 from skyroute.planners.base import timed_planner
 from skyroute.planners.batch import available_workers
 
@@ -380,6 +381,10 @@ class OptimalPlanner:
                 "charging: 'partial' needs a linear charging model, got "
                 f"{type(ctx.drone.charging).__name__}"
             )
+        if ctx.airspace_busy or not (
+            wind_is_constant(ctx.wind) or ctx.hover_while_waiting
+        ):
+            return self._plan_around(ctx, request, src, dst)
         engine = self.engine
         if engine == "auto":
             compiled_curve = isinstance(ctx.drone.charging, LinearCharging | ExponentialCharging)
@@ -408,6 +413,29 @@ class OptimalPlanner:
         plan = evaluate(ctx, request, route, stops, planner=self.name)
         plan.extra["label_arrival_s"] = label_time
         return dataclasses.replace(plan, proven_optimal=proven_optimal(ctx, plan, label_time))
+
+
+    def _plan_around(self, ctx: Context, request: Request, src: int, dst: int) -> Plan:
+        """The safe-interval search: booked flights, a changing wind, waits on the ground."""
+        search = AirspaceSearch(ctx, request, src, dst, self.charging)
+        try:
+            goal = search.run(self.max_expansions)
+        except SearchBudgetExceeded as exc:
+            failed = unsuccessful(request, self.name, f"{exc}; no plan proven optimal")
+            return dataclasses.replace(failed, proven_optimal=False)
+        if goal is None:
+            failed = unsuccessful(
+                request,
+                self.name,
+                "no route: no walk with any stops and waits on the ground reaches the "
+                "destination on this battery clear of booked flights",
+            )
+            return dataclasses.replace(failed, proven_optimal=True)
+        route, stops, departures = search.decisions(goal)
+        plan = evaluate(ctx, request, route, stops, planner=self.name, departures=departures)
+        plan.extra["label_arrival_s"] = goal.t0
+        proven = plan.delivered and plan.arrival_s <= goal.t0 + ARRIVAL_TOLERANCE_S
+        return dataclasses.replace(plan, proven_optimal=proven)
 
 
 def search_python(

@@ -1,0 +1,342 @@
+"""A safe-interval search: the fastest plan around booked flights, booked pads and a changing
+wind, waiting only on the ground.
+
+The search of ``optimal`` (:mod:`skyroute.planners.optimal`) extended as a safe-interval path
+planner (Phillips and Likhachev, SIPP, ICRA 2011; docs/optimal.md, "Around booked flights").
+A label says: at node ``v`` the drone can leave at any time ``tau`` in the window
+``[t0, t1]`` with state of charge ``s0 + (tau - t0) * slope``.
+
+* A drone in the air cannot wait: an airborne label's window is the set of arrival times its
+  flight can still choose between, because the last take-off could be shifted inside one safe
+  interval. Its next leg departs exactly at one of them.
+* A landed label can depart at any time in its window: the source's window starts at the
+  release and never closes (a ground delay); a stop's window is what one free interval of one
+  pad allows after the charge (charging and holding on the pad until the air is free).
+* Flying segment ``k`` from a window: the window is cut into wind states (one price each),
+  then by the reserve, then by the safe departures of ``k``
+  (:func:`skyroute.model.airspace.safe_departures`), one label per piece.
+* A landing is made at the earliest arrival of a piece when the state of charge does not
+  grow with time; a landing while the state of charge grows (a partial charge still running)
+  arrives at the start of each pad interval it can use (more charge, same pad start).
+
+Label A dominates B at the same node (and route position) when A's window contains B's and its
+charge is at least B's throughout, and A is airborne if B is. Labels are expanded in order of
+``t0`` plus an admissible bound (the straight line at the fastest speed of any wind state
+still to come, and the charging its least energy needs); the first goal expanded is optimal.
+Windows end ``WIND_EDGE_S`` before a wind change, so the search is exact to that margin.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import heapq
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from skyroute.errors import ValidationError
+from skyroute.model.airspace import safe_departures
+from skyroute.model.evaluate import SOC_TOLERANCE, Context
+from skyroute.model.request import Request
+from skyroute.model.wind import WindSeries
+from skyroute.planners._bounds import (
+    EPS_S,
+    EPS_T,
+    GAP_MARGIN_S,
+    Bounds,
+    Charging,
+    SearchBudgetExceeded,
+    lower_bounds,
+)
+
+WIND_EDGE_S = 1e-6
+"""A window in one wind state ends this much before the next state begins [s]."""
+
+
+@dataclass(slots=True)
+class _Label:
+    node: int
+    pos: int  # route position in a fixed-route search, -1 otherwise
+    t0: float
+    t1: float
+    s0: float
+    slope: float  # d(SoC)/dt over the window [1/s]
+    landed: bool
+    parent: _Label | None
+    dt: float  # flight time of the leg that arrived here [s]
+    stop: bool = False
+    arrive: float = math.nan  # stops: the landing time
+    goal: bool = False
+    dead: bool = False
+
+    def soc(self, tau: float) -> float:
+        return self.s0 + (tau - self.t0) * self.slope if self.slope else self.s0
+
+
+def _dominates(a: _Label, b: _Label) -> bool:
+    if a.landed and not b.landed:
+        return False
+    if a.t0 > b.t0 + EPS_T or a.t1 < b.t1 - EPS_T:
+        return False
+    return a.soc(b.t0) >= b.soc(b.t0) - EPS_S and (
+        math.isinf(b.t1) or a.soc(b.t1) >= b.soc(b.t1) - EPS_S
+    )
+
+
+def wind_pieces(ctx: Context, t0: float, t1: float) -> list[tuple[float, float]]:
+    """``[t0, t1]`` cut where the wind changes; each piece ends just before the change."""
+    wind = ctx.wind
+    if not isinstance(wind, WindSeries):
+        return [(t0, t1)]
+    pieces = []
+    cur = t0
+    for change in wind.times_s:
+        if change <= cur:
+            continue
+        if change > t1:
+            break
+        if change - WIND_EDGE_S >= cur:
+            pieces.append((cur, change - WIND_EDGE_S))
+        cur = change
+    pieces.append((cur, t1))
+    return pieces
+
+
+def search_bounds(ctx: Context, request: Request, dst: int) -> Bounds:
+    """Lower bounds valid in every wind state from the release on (element-wise minimum)."""
+    wind = ctx.wind
+    if not isinstance(wind, WindSeries):
+        return lower_bounds(ctx, request, dst)
+    first = wind.state_at(request.release_s)
+    times = [request.release_s, *wind.times_s[first + 1 :]]
+    found = [lower_bounds(ctx, dataclasses.replace(request, release_s=t), dst) for t in times]
+    return Bounds(
+        time_s=np.minimum.reduce([b.time_s for b in found]),
+        energy_soc=np.minimum.reduce([b.energy_soc for b in found]),
+    )
+
+
+@dataclass(slots=True)
+class AirspaceSearch:
+    """One request's search (see the module docstring).
+
+    Parameters
+    ----------
+    ctx, request, src, dst
+        What is planned.
+    charging
+        ``"full"`` or ``"partial"`` (stops of a fixed route charge to their given targets).
+    route
+        A fixed route (station indices) to schedule, or None to search every walk.
+    targets
+        Fixed route: stop position -> charge target.
+    """
+
+    ctx: Context
+    request: Request
+    src: int
+    dst: int
+    charging: Charging
+    route: Sequence[int] | None = None
+    targets: Mapping[int, float] = field(default_factory=dict)
+    bounds: Bounds = field(init=False)
+    labels: dict[tuple[int, int], list[_Label]] = field(default_factory=dict, init=False)
+    heap: list[tuple[float, int, _Label]] = field(default_factory=list, init=False)
+    counter: int = field(default=0, init=False)
+
+    def __post_init__(self) -> None:
+        if self.ctx.hover_while_waiting:
+            raise ValidationError(
+                "hover_while_waiting: got True, expected False: a drone keeping clear of "
+                "booked flights waits landed"
+            )
+        self.bounds = search_bounds(self.ctx, self.request, self.dst)
+
+    @property
+    def rate(self) -> float:
+        return 1.0 / self.ctx.drone.charging.min_seconds_per_soc
+
+    def key(self, lab: _Label) -> float:
+        if lab.goal:
+            return lab.t0
+        drone = self.ctx.drone
+        need = self.bounds.energy_soc[lab.node] + (
+            drone.takeoff_j / drone.capacity_j if lab.landed else 0.0
+        )
+        short = need - (lab.s0 - drone.reserve_fraction)
+        if short > 0 and self.charging == "full" and self.route is None:
+            short = max(short, drone.charging.full_soc - lab.s0)
+        charge = short * drone.charging.min_seconds_per_soc if short > 0 else 0.0
+        return lab.t0 + float(self.bounds.time_s[lab.node]) + charge
+
+    def push(self, lab: _Label) -> None:
+        key = self.key(lab)
+        if not math.isfinite(key):
+            return
+        bucket = self.labels.setdefault((-1, -1) if lab.goal else (lab.node, lab.pos), [])
+        for other in bucket:
+            if not other.dead and _dominates(other, lab):
+                return
+        for other in bucket:
+            if not other.dead and _dominates(lab, other):
+                other.dead = True
+        bucket[:] = [o for o in bucket if not o.dead]
+        bucket.append(lab)
+        self.counter += 1
+        heapq.heappush(self.heap, (key, self.counter, lab))
+
+    def run(self, max_expansions: int | None = None) -> _Label | None:
+        """The optimal goal label, or None when no plan exists."""
+        release = float(self.request.release_s)
+        pos = 0 if self.route is not None else -1
+        self.push(_Label(self.src, pos, release, math.inf, 1.0, 0.0, True, None, 0.0))
+        budget = max_expansions
+        while self.heap:
+            _, _, lab = heapq.heappop(self.heap)
+            if lab.dead:
+                continue
+            if lab.goal:
+                return lab
+            if budget is not None:
+                budget -= 1
+                if budget < 0:
+                    raise SearchBudgetExceeded(max_expansions or 0)
+            self.expand(lab)
+        return None
+
+    def moves(self, lab: _Label) -> list[tuple[int, bool]]:
+        """``(segment, lands)`` of every leg the label may fly next."""
+        net = self.ctx.network
+        if self.route is not None:
+            k = net.segment_index(self.route[lab.pos], self.route[lab.pos + 1])
+            last = lab.pos + 1 == len(self.route) - 1
+            return [(k, last or (lab.pos + 1) in self.targets)] if k >= 0 else []
+        out = []
+        for k in range(int(net.segments.indptr[lab.node]), int(net.segments.indptr[lab.node + 1])):
+            v = int(net.segments.dst[k])
+            if v == self.dst:
+                out.append((k, True))
+                continue
+            out.append((k, False))
+            if net.pads[v] >= 1:
+                out.append((k, True))
+        return out
+
+    def expand(self, lab: _Label) -> None:
+        ctx, drone = self.ctx, self.ctx.drone
+        air = ctx.airspace if ctx.airspace_busy else None
+        payload = self.request.payload_kg
+        for k, lands in self.moves(lab):
+            v = int(ctx.network.segments.dst[k])
+            for p0, p1 in wind_pieces(ctx, lab.t0, lab.t1):
+                dt, base, feasible, _ = ctx.segment(payload, p0, k)
+                if not feasible or not math.isfinite(base):
+                    continue
+                e = base + (drone.takeoff_j if lab.landed else 0.0)
+                e = (e + (drone.landing_j if lands else 0.0)) / drone.capacity_j
+                short = drone.reserve_fraction + e - lab.soc(p0)
+                lo = p0
+                if short > SOC_TOLERANCE:  # the evaluator's slack on the reserve
+                    if not lab.slope:
+                        continue
+                    lo = p0 + short / lab.slope
+                    if lo > p1 + EPS_T:
+                        continue
+                    lo = min(lo, p1)
+                windows = [(lo, p1)] if air is None else safe_departures(air, k, dt, lo, p1)
+                for a, b in windows:
+                    self.arrive(lab, k, v, lands, dt, a, b, lab.soc(a) - e)
+
+    def arrive(
+        self, lab: _Label, k: int, v: int, lands: bool, dt: float, a: float, b: float, sa: float
+    ) -> None:
+        """Labels at ``v`` for the departures ``[a, b]`` of ``lab`` (SoC ``sa`` at ``a``)."""
+        pos = lab.pos + 1 if self.route is not None else -1
+        if v == self.dst and (self.route is None or pos == len(self.route) - 1):
+            self.push(_Label(v, pos, a + dt, a + dt, sa, 0.0, True, lab, dt, goal=True))
+        elif not lands:
+            self.push(_Label(v, pos, a + dt, b + dt, sa, lab.slope, False, lab, dt))
+        else:
+            self.land(lab, v, pos, dt, a + dt, b + dt, sa)
+
+    def land(
+        self, parent: _Label, v: int, pos: int, dt: float, a0: float, a1: float, sa0: float
+    ) -> None:
+        """One stop label per free interval of each pad usable after landing in ``[a0, a1]``."""
+        pads = self.ctx.pads
+        charging = self.ctx.drone.charging
+        full = charging.full_soc
+        partial = self.route is None and self.charging == "partial"
+        target = self.targets.get(pos, full) if self.route is not None else full
+        for pad in range(pads.pad_count(v)):
+            starts, ends = pads.busy(v, pad)
+            gap_start = -math.inf
+            for s_next, e_next in [*zip(starts, ends, strict=True), (math.inf, math.inf)]:
+                gs, ge = gap_start, s_next
+                gap_start = max(gap_start, e_next)
+                if ge <= a0:
+                    continue
+                arrive = min(max(a0, gs), a1) if parent.slope else a0
+                soc = sa0 + (arrive - a0) * parent.slope
+                begin = max(arrive, gs)
+                close = ge - GAP_MARGIN_S if math.isfinite(ge) else math.inf
+                if partial:
+                    self.partial_stop(parent, v, pos, dt, arrive, soc, begin, close)
+                    continue
+                goal_soc = max(target, soc)
+                ready = begin + (charging.charge_time_s(soc, goal_soc) if goal_soc > soc else 0.0)
+                if ready <= close:
+                    self.push(
+                        _Label(v, pos, ready, close, goal_soc, 0.0, True, parent, dt, True, arrive)
+                    )
+
+    def partial_stop(
+        self,
+        parent: _Label,
+        v: int,
+        pos: int,
+        dt: float,
+        arrive: float,
+        soc: float,
+        begin: float,
+        close: float,
+    ) -> None:
+        """A charging window from ``begin`` and, once full, a holding window until ``close``."""
+        if begin > close:
+            return
+        full = self.ctx.drone.charging.full_soc
+        rate = self.rate
+        at_full = begin + max(full - soc, 0.0) / rate
+        if at_full > begin:
+            self.push(
+                _Label(
+                    v, pos, begin, min(at_full, close), soc, rate, True, parent, dt, True, arrive
+                )
+            )
+        if at_full < close:
+            self.push(_Label(v, pos, at_full, close, full, 0.0, True, parent, dt, True, arrive))
+
+    def decisions(self, goal: _Label) -> tuple[list[int], dict[int, float], dict[int, float]]:
+        """``(route, stop targets, requested departures)`` of the goal's plan."""
+        chain: list[tuple[_Label, float]] = []  # label, its departure time
+        lab: _Label | None = goal
+        tau = goal.t0
+        while lab is not None:
+            chain.append((lab, tau))
+            tau = (lab.arrive if lab.stop else tau) - lab.dt
+            lab = lab.parent
+        chain.reverse()
+        route: list[int] = []
+        stops: dict[int, float] = {}
+        departures: dict[int, float] = {}
+        full = self.ctx.drone.charging.full_soc
+        for pos, (lab, dep) in enumerate(chain):
+            route.append(lab.node)
+            if pos == 0:
+                departures[0] = dep
+            elif lab.stop:
+                stops[pos] = min(lab.soc(dep), full) if lab.slope else lab.s0
+                departures[pos] = dep
+        return route, stops, departures
