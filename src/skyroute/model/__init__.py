@@ -4,7 +4,8 @@ Owns the geometry and the network (stations, segments, no-fly zones and their ve
 in ``vertical_limits``, synthetic networks, station siting in ``siting``), wind,
 energy models (the physics model and the registry of model kinds), segment pricing, charging,
 drones, pad calendars, the airspace calendar of booked flights (``airspace``, ``crossings``),
-requests, plans and the one evaluator that turns a route and its stop decisions into a :class:`~skyroute.model.plan.Plan` (SPEC sections 1-5).
+requests, plans and the one evaluator that turns a route and its stop decisions into a
+:class:`~skyroute.model.plan.Plan` (SPEC sections 1-5).
 
 May import: :mod:`skyroute.errors` and third-party libraries only. Every other layer builds on
 this one; energy-model kinds defined elsewhere (fitted models, tables) register through the
