@@ -283,7 +283,7 @@ def _points_of(
     n = air.network.n_stations
     d = arrive_s - depart_s
     out = [(int(seg.src[k]), depart_s), (int(seg.dst[k]), arrive_s)]
-    out += [(n + p, depart_s + f * d) for p, f in air.crossings.of(k)]
+    out += [(p, depart_s + f * d) for p, f in air.crossings.on(k, n)]
     return out
 
 
@@ -297,6 +297,41 @@ def _name(air: AirspaceCalendar, point: int) -> str:
         f"crossing {net.ids[seg.src[a]]}-{net.ids[seg.dst[a]]} x "
         f"{net.ids[seg.src[b]]}-{net.ids[seg.dst[b]]}"
     )
+
+
+Span = tuple[float, float, str, ConflictKind, int]
+"""A forbidden departure interval ``(lo, hi)``, its owner, kind and resource (a point id, or
+-1 for the corridor)."""
+
+
+def _spans(
+    air: AirspaceCalendar, k: int, duration_s: float, lo_s: float, hi_s: float
+) -> list[Span]:
+    """Raw forbidden intervals of a leg on ``k`` meeting ``[lo_s, hi_s]`` (see booked_items)."""
+    net, h, d = air.network, air.headway_s, duration_s
+    seg = net.segments
+    u, v = int(seg.src[k]), int(seg.dst[k])
+    a, b = (u, v) if u < v else (v, u)
+    forward = u < v
+    out: list[Span] = []
+    longest = air.longest_pass_s(a, b)
+    for b0, b1, fwd, owner in air.corridor_passes(a, b, lo_s - longest - h, hi_s + d + h):
+        if fwd == forward:
+            delta = d - (b1 - b0)
+            lo, hi = b0 - h - max(0.0, delta), b0 + h + max(0.0, -delta)
+            if hi > lo_s and lo < hi_s:
+                out.append((lo, hi, owner, "same-direction", -1))
+        elif b1 + h > lo_s and b0 - d - h < hi_s:
+            out.append((b0 - d - h, b1 + h, owner, "head-on", -1))
+    n = net.n_stations
+    for point, f in ((u, 0.0), (v, 1.0), *air.crossings.on(k, n)):
+        kind: ConflictKind = "station" if point < n else "crossing"
+        shift = f * d
+        for e, owner in air.point_passes(point, lo_s - h + shift, hi_s + h + shift):
+            lo, hi = e - h - shift, e + h - shift
+            if hi > lo_s and lo < hi_s:
+                out.append((lo, hi, owner, kind, point))
+    return out
 
 
 def booked_items(
@@ -315,34 +350,20 @@ def booked_items(
     lo_s, hi_s
         Departure times of interest [s].
     """
-    net, h, d = air.network, air.headway_s, duration_s
+    net = air.network
     u, v = int(net.segments.src[k]), int(net.segments.dst[k])
-    a, b = min(u, v), max(u, v)
-    forward = u < v
-    items: list[AirConflict] = []
-    longest = air.longest_pass_s(a, b)
-    corridor = f"corridor {net.ids[a]}-{net.ids[b]}"
-    for b0, b1, fwd, owner in air.corridor_passes(a, b, lo_s - longest - h, hi_s + d + h):
-        if fwd == forward:
-            delta = d - (b1 - b0)
-            lo, hi = b0 - h - max(0.0, delta), b0 + h + max(0.0, -delta)
-            items.append(AirConflict(owner, corridor, "same-direction", lo, hi))
-        else:
-            items.append(AirConflict(owner, corridor, "head-on", b0 - d - h, b1 + h))
-    n = net.n_stations
-    points = [(u, 0.0), (v, 1.0)] + [(n + p, f) for p, f in air.crossings.of(k)]
-    for point, f in points:
-        kind: ConflictKind = "station" if point < n else "crossing"
-        for e, owner in air.point_passes(point, lo_s - h + f * d, hi_s + h + f * d):
-            items.append(AirConflict(owner, _name(air, point), kind, e - h - f * d, e + h - f * d))
-    return [c for c in items if c.hi_s > lo_s and c.lo_s < hi_s]
+    corridor = f"corridor {net.ids[min(u, v)]}-{net.ids[max(u, v)]}"
+    return [
+        AirConflict(owner, corridor if point < 0 else _name(air, point), kind, lo, hi)
+        for lo, hi, owner, kind, point in _spans(air, k, duration_s, lo_s, hi_s)
+    ]
 
 
 def forbidden_departures(
     air: AirspaceCalendar, k: int, duration_s: float, lo_s: float, hi_s: float
 ) -> list[tuple[float, float]]:
     """The merged open intervals of departures on ``k`` that meet a booked flight, sorted."""
-    spans = sorted((c.lo_s, c.hi_s) for c in booked_items(air, k, duration_s, lo_s, hi_s))
+    spans = sorted((sp[0], sp[1]) for sp in _spans(air, k, duration_s, lo_s, hi_s))
     merged: list[tuple[float, float]] = []
     for lo, hi in spans:
         if merged and lo < merged[-1][1]:

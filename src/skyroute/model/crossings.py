@@ -10,7 +10,7 @@ meet. Segments that share a station meet at that station, which is a point resou
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
@@ -50,11 +50,22 @@ class Crossings:
     point: IntArray
     fraction: FloatArray
     pair: IntArray
+    _on: dict[tuple[int, int], tuple[tuple[int, float], ...]] = field(
+        default_factory=dict, repr=False, compare=False
+    )
 
     def of(self, k: int) -> list[tuple[int, float]]:
         """``(point, fraction)`` of every crossing on directed segment ``k``."""
         lo, hi = int(self.indptr[k]), int(self.indptr[k + 1])
         return [(int(self.point[i]), float(self.fraction[i])) for i in range(lo, hi)]
+
+    def on(self, k: int, offset: int) -> tuple[tuple[int, float], ...]:
+        """:meth:`of` with every point id shifted by ``offset`` (cached per segment)."""
+        hit = self._on.get((k, offset))
+        if hit is None:
+            hit = tuple((p + offset, f) for p, f in self.of(k))
+            self._on[(k, offset)] = hit
+        return hit
 
 
 def find_crossings(network: Network) -> Crossings:

@@ -31,7 +31,8 @@ from __future__ import annotations
 import dataclasses
 import heapq
 import math
-from collections.abc import Mapping, Sequence
+from bisect import bisect_right
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -70,6 +71,7 @@ class _Label:
     arrive: float = math.nan  # stops: the landing time
     goal: bool = False
     dead: bool = False
+    later: Iterator[tuple[float, float]] | None = None  # stops: the station's next windows
 
     def soc(self, tau: float) -> float:
         return self.s0 + (tau - self.t0) * self.slope if self.slope else self.s0
@@ -83,6 +85,47 @@ def _dominates(a: _Label, b: _Label) -> bool:
     return a.soc(b.t0) >= b.soc(b.t0) - EPS_S and (
         math.isinf(b.t1) or a.soc(b.t1) >= b.soc(b.t1) - EPS_S
     )
+
+
+def _gaps(
+    busy: tuple[Sequence[float], Sequence[float]], t_s: float
+) -> Iterator[tuple[float, float]]:
+    """Free intervals ``[start, end)`` of one pad that end after ``t_s``, in time order."""
+    starts, ends = busy
+    k = bisect_right(ends, t_s)
+    gap_start = ends[k - 1] if k else -math.inf
+    for i in range(k, len(starts)):
+        if starts[i] > t_s:
+            yield gap_start, starts[i]
+        gap_start = ends[i]
+    yield gap_start, math.inf
+
+
+def _pad_windows(
+    busy: tuple[Sequence[float], Sequence[float]], arrive_s: float, charge_s: float
+) -> Iterator[tuple[float, float]]:
+    """Departure windows of one pad for a drone landing at ``arrive_s`` needing ``charge_s``."""
+    for gs, ge in _gaps(busy, arrive_s):
+        ready = max(arrive_s, gs) + charge_s
+        close = ge - GAP_MARGIN_S if math.isfinite(ge) else math.inf
+        if ready <= close:
+            yield ready, close
+
+
+def _merged(
+    streams: Sequence[Iterator[tuple[float, float]]],
+) -> Iterator[tuple[float, float]]:
+    """The union of sorted interval streams, as sorted disjoint closed intervals."""
+    cur: tuple[float, float] | None = None
+    for lo, hi in heapq.merge(*streams):
+        if cur is not None and lo <= cur[1]:
+            cur = (cur[0], max(cur[1], hi))
+            continue
+        if cur is not None:
+            yield cur
+        cur = (lo, hi)
+    if cur is not None:
+        yield cur
 
 
 def wind_pieces(ctx: Context, t0: float, t1: float) -> list[tuple[float, float]]:
@@ -225,6 +268,10 @@ class AirspaceSearch:
         return out
 
     def expand(self, lab: _Label) -> None:
+        if lab.later is not None:  # the stop's next window, made only now (its key is no smaller)
+            nxt = next(lab.later, None)
+            if nxt is not None:
+                self.push(dataclasses.replace(lab, t0=nxt[0], t1=nxt[1], dead=False))
         ctx, drone = self.ctx, self.ctx.drone
         air = ctx.airspace if ctx.airspace_busy else None
         payload = self.request.payload_kg
@@ -268,29 +315,40 @@ class AirspaceSearch:
         pads = self.ctx.pads
         charging = self.ctx.drone.charging
         full = charging.full_soc
-        partial = self.route is None and self.charging == "partial"
+        if self.route is None and self.charging == "partial":
+            for pad in range(pads.pad_count(v)):
+                for gs, ge in _gaps(pads.busy(v, pad), a0):
+                    arrive = min(max(a0, gs), a1) if parent.slope else a0
+                    soc = sa0 + (arrive - a0) * parent.slope
+                    close = ge - GAP_MARGIN_S if math.isfinite(ge) else math.inf
+                    self.partial_stop(parent, v, pos, dt, arrive, soc, max(arrive, gs), close)
+            return
+        # Departing with the same charge whatever the pad: the stop's windows merged over the
+        # pads, each next one made only when the one before is expanded.
         target = self.targets.get(pos, full) if self.route is not None else full
-        for pad in range(pads.pad_count(v)):
-            starts, ends = pads.busy(v, pad)
-            gap_start = -math.inf
-            for s_next, e_next in [*zip(starts, ends, strict=True), (math.inf, math.inf)]:
-                gs, ge = gap_start, s_next
-                gap_start = max(gap_start, e_next)
-                if ge <= a0:
-                    continue
-                arrive = min(max(a0, gs), a1) if parent.slope else a0
-                soc = sa0 + (arrive - a0) * parent.slope
-                begin = max(arrive, gs)
-                close = ge - GAP_MARGIN_S if math.isfinite(ge) else math.inf
-                if partial:
-                    self.partial_stop(parent, v, pos, dt, arrive, soc, begin, close)
-                    continue
-                goal_soc = max(target, soc)
-                ready = begin + (charging.charge_time_s(soc, goal_soc) if goal_soc > soc else 0.0)
-                if ready <= close:
-                    self.push(
-                        _Label(v, pos, ready, close, goal_soc, 0.0, True, parent, dt, True, arrive)
-                    )
+        goal_soc = max(target, sa0)
+        charge = charging.charge_time_s(sa0, goal_soc) if goal_soc > sa0 else 0.0
+        windows = _merged(
+            [_pad_windows(pads.busy(v, pad), a0, charge) for pad in range(pads.pad_count(v))]
+        )
+        first = next(windows, None)
+        if first is not None:
+            self.push(
+                _Label(
+                    v,
+                    pos,
+                    first[0],
+                    first[1],
+                    goal_soc,
+                    0.0,
+                    True,
+                    parent,
+                    dt,
+                    True,
+                    a0,
+                    later=windows,
+                )
+            )
 
     def partial_stop(
         self,

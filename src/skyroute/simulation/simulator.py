@@ -2,8 +2,12 @@
 
 Requests are taken in release order (ties by id); each is planned against the calendar as it
 stands, and the stops of a delivered plan are committed as reservations; unsuccessful requests
-commit nothing. Every planner runs on its own copy of the same background
-traffic and the same request stream, so planners are compared on equal terms.
+commit nothing. With deconfliction on, each fleet also books its delivered plans' flights in
+an airspace calendar of its own (:mod:`skyroute.model.airspace`), every later plan keeps clear
+of them (``optimal`` by its safe-interval search, the other planners by ground delays and pad
+holds on their own routes: :class:`~skyroute.planners.deconflict.Deconflicted`). Every
+planner runs on its own copy of the same background traffic and the same request stream, so
+planners are compared on equal terms.
 """
 
 from __future__ import annotations
@@ -11,6 +15,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
+from skyroute.model.airspace import AirspaceCalendar, MemoryAirspaceCalendar
 from skyroute.model.drones import DroneSpec
 from skyroute.model.evaluate import Context
 from skyroute.model.network import Network
@@ -19,6 +24,7 @@ from skyroute.model.plan import Plan
 from skyroute.model.request import Request
 from skyroute.model.wind import Wind
 from skyroute.planners.base import Planner
+from skyroute.planners.deconflict import Deconflicted
 from skyroute.simulation.workload import horizon_s
 
 Progress = Callable[[int, int], None]
@@ -43,13 +49,34 @@ class Background:
     mean_charge_s: float = 1800.0
 
 
-def commit(calendar: PadCalendar, network: Network, plan: Plan) -> int:
-    """Reserve the pads a delivered plan uses; returns the number of reservations made."""
+def commit(
+    calendar: PadCalendar,
+    network: Network,
+    plan: Plan,
+    airspace: AirspaceCalendar | None = None,
+) -> int:
+    """Reserve the pads a delivered plan uses (and book its flights in ``airspace``).
+
+    A stop's pad is reserved over ``[charge start, departure)`` (its charge and its hold).
+    Returns the number of pad reservations made.
+    """
     if not plan.delivered:
         return 0
+    if airspace is not None:
+        airspace.book(
+            plan.request.id,
+            [
+                (
+                    network.segment_index(network.index(f.origin), network.index(f.target)),
+                    f.depart_s,
+                    f.arrive_s,
+                )
+                for f in plan.flights
+            ],
+        )
     made = 0
     for stop in plan.stops:
-        if stop.pad < 0 or stop.charge_s <= 0:
+        if stop.pad < 0 or stop.depart_s <= stop.charge_start_s:
             continue
         calendar.reserve(
             network.index(stop.station),
@@ -72,6 +99,7 @@ def simulate(
     background: Background | None = None,
     hover_while_waiting: bool = False,
     progress: Progress | None = None,
+    headway_s: float | None = None,
 ) -> dict[str, list[Plan]]:
     """Run every planner over the same request stream; plans in release order per planner.
 
@@ -82,6 +110,9 @@ def simulate(
         request, e.g. a sweep over directions).
     progress
         Called as ``progress(done, total)`` after every planned request.
+    headway_s
+        Deconflict each fleet in the air with this headway [s]; None (default) leaves the air
+        unchecked, as in the seed's model.
     """
     order = sorted(requests, key=lambda r: (r.release_s, r.id))
     base = MemoryPadCalendar.for_network(network.pads)
@@ -98,8 +129,10 @@ def simulate(
     done = 0
     # One context per wind and planner; contexts of the same wind share their price cache.
     first: dict[int, Context] = {}
-    for name, planner in planners.items():
+    for name, chosen in planners.items():
         calendar = base.copy()
+        air = None if headway_s is None else MemoryAirspaceCalendar.for_network(network, headway_s)
+        planner = chosen if air is None or name == "optimal" else Deconflicted(chosen)
         contexts: dict[int, Context] = {}
         plans: list[Plan] = []
         for req in order:
@@ -108,13 +141,13 @@ def simulate(
             if ctx is None:
                 shared = first.get(id(w))
                 if shared is None:
-                    ctx = Context(network, drone, w, calendar, hover_while_waiting)
+                    ctx = Context(network, drone, w, calendar, hover_while_waiting, air)
                     first[id(w)] = ctx
                 else:
-                    ctx = shared.with_calendar(calendar)
+                    ctx = shared.with_calendar(calendar, air)
                 contexts[id(w)] = ctx
             plan = planner.plan(ctx, req)
-            commit(calendar, network, plan)
+            commit(calendar, network, plan, air)
             plans.append(plan)
             done += 1
             if progress is not None:
