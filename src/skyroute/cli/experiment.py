@@ -118,6 +118,12 @@ def _scales(text: str | None) -> tuple[float, ...] | None:
     help="Headway below which two drones on one segment are an in-air conflict [s] [5].",
 )
 @click.option(
+    "--deconflict/--no-deconflict",
+    default=None,
+    help="Keep every fleet's booked flights --headway-s apart in the air, and compare with "
+    "the same requests without [deconflict preset: on; others: off].",
+)
+@click.option(
     "--requests-per-day",
     type=Finite(0.0, 1e7, low_open=True),
     default=None,
@@ -171,6 +177,7 @@ def experiment_cmd(
     wind_sweep: bool,
     background: float | None,
     headway_s: float | None,
+    deconflict: bool | None,
     requests_per_day: float | None,
     sensitivity_scales: str | None,
     sensitivity_requests: int | None,
@@ -211,6 +218,7 @@ def experiment_cmd(
         "background_utilisation": background,
         "requests_per_day": requests_per_day,
         "conflict_headway_s": headway_s,
+        "deconflict": deconflict,
         "sensitivity_scales": _scales(sensitivity_scales),
         "sensitivity_requests": sensitivity_requests,
         "network": network_path,

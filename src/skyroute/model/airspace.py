@@ -132,8 +132,11 @@ class AirspaceCalendar(Protocol):
         """Longest booked leg on the corridor of stations ``a < b`` [s] (0 if none)."""
         ...
 
-    def book(self, owner: str, legs: Sequence[tuple[int, float, float]]) -> list[BookedLeg]:
-        """Book a plan's legs ``(segment, depart_s, arrive_s)``; raises if one conflicts."""
+    def book(
+        self, owner: str, legs: Sequence[tuple[int, float, float]], check: bool = True
+    ) -> list[BookedLeg]:
+        """Book a plan's legs ``(segment, depart_s, arrive_s)``; raises if one conflicts
+        (unless ``check`` is False: then it is booked all the same, for counting)."""
         ...
 
     def release(self, owner: str) -> int:
@@ -203,7 +206,9 @@ class MemoryAirspaceCalendar:
     def longest_pass_s(self, a: int, b: int) -> float:
         return self._longest.get((a, b), 0.0)
 
-    def book(self, owner: str, legs: Sequence[tuple[int, float, float]]) -> list[BookedLeg]:
+    def book(
+        self, owner: str, legs: Sequence[tuple[int, float, float]], check: bool = True
+    ) -> list[BookedLeg]:
         """Book a plan's legs; raises :class:`ValidationError` naming the first conflict.
 
         Parameters
@@ -212,6 +217,9 @@ class MemoryAirspaceCalendar:
             Who books them (unique per plan; a repeated owner adds to its legs).
         legs
             ``(segment, depart_s, arrive_s)`` per leg, segment a directed index.
+        check
+            False books conflicting legs too (to count the conflicts of plans made without
+            deconfliction).
         """
         n_seg = self.network.n_segments
         checked = []
@@ -225,7 +233,7 @@ class MemoryAirspaceCalendar:
                     f"legs[{i}] times: got depart {d0!r}, arrive {d1!r}, expected finite "
                     "times with arrive >= depart [s]"
                 )
-            met = leg_conflicts(self, int(k), float(d0), float(d1), ignore=owner)
+            met = leg_conflicts(self, int(k), float(d0), float(d1), ignore=owner) if check else []
             if met:
                 c = met[0]
                 raise ValidationError(

@@ -1,4 +1,4 @@
-"""In-air conflicts: drones of one fleet on the same skyway segment too close in time.
+"""In-air conflicts: drones of one fleet too close in time on a segment, a station or a crossing.
 
 The pad calendars keep drones apart on the ground; nothing in the seed's model keeps them apart
 in the air. Two drones **conflict** on a segment when, at some point of it, they pass within
@@ -20,8 +20,10 @@ planner's fleet: every planner flies its own copy of the request stream.
 The default headway, :data:`DEFAULT_HEADWAY_S`, is 5 s: at the paper preset's 15 m/s, 75 m,
 the 50 m separation minimum used in the BlueSky cross-check
 (:data:`skyroute.io.bluesky.SEPARATION_M`) plus a margin for timing errors of real flights.
-Drones crossing each other on *different* segments, or at a station, are not counted here (the
-BlueSky cross-check sees those).
+A gap short of the headway by less than :data:`~skyroute.model.airspace.TIME_TOLERANCE_S`
+(rounding) is not a conflict. :func:`fleet_conflicts` also counts drones passing one station
+or one crossing of two segments within the headway, by the rules of the airspace calendar
+(:mod:`skyroute.model.airspace`) that deconfliction keeps.
 """
 
 from __future__ import annotations
@@ -33,10 +35,26 @@ from dataclasses import dataclass
 from typing import Literal
 
 from skyroute.errors import ValidationError
+from skyroute.model.airspace import (
+    DEFAULT_HEADWAY_S,
+    TIME_TOLERANCE_S,
+    ConflictKind,
+    MemoryAirspaceCalendar,
+    leg_conflicts,
+)
+from skyroute.model.network import Network
 from skyroute.model.plan import Plan
 
-DEFAULT_HEADWAY_S = 5.0
-"""Default headway between two drones on one segment [s]."""
+__all__ = [
+    "DEFAULT_HEADWAY_S",
+    "ConflictSummary",
+    "FleetConflict",
+    "SegmentConflict",
+    "conflicts_section",
+    "fleet_conflicts",
+    "segment_conflicts",
+    "summarise_conflicts",
+]
 
 Kind = Literal["same-direction", "head-on"]
 
@@ -88,6 +106,9 @@ class ConflictSummary:
         Distinct pairs of plans with at least one conflict.
     headway_s
         Headway used [s].
+    at_stations, at_crossings
+        Passes of one station, or of one crossing of two segments, within the headway
+        (None when not counted: no network given).
     """
 
     planner: str
@@ -96,6 +117,8 @@ class ConflictSummary:
     head_on: int
     drone_pairs: int
     headway_s: float
+    at_stations: int | None = None
+    at_crossings: int | None = None
 
     @property
     def per_1000(self) -> float:
@@ -144,7 +167,7 @@ def segment_conflicts(
                 if ia == ib:
                     continue
                 gap = _min_gap(da, aa, fwd_a, db, ab, fwd_b)
-                if gap < headway_s:
+                if gap < headway_s - TIME_TOLERANCE_S:
                     found.append(
                         SegmentConflict(
                             planner=name,
@@ -160,6 +183,65 @@ def segment_conflicts(
     return found
 
 
+@dataclass(frozen=True, slots=True)
+class FleetConflict:
+    """Two drones of one fleet within the headway on one resource of the airspace.
+
+    Attributes
+    ----------
+    planner
+        Fleet.
+    request_a, request_b
+        The earlier-planned plan's request and the later one's.
+    resource
+        ``"corridor A-B"``, ``"station A"`` or ``"crossing A-B x C-D"``.
+    kind
+        ``"same-direction"``, ``"head-on"``, ``"station"`` or ``"crossing"``.
+    time_s
+        Departure of the later plan's leg that meets it [s].
+    """
+
+    planner: str
+    request_a: str
+    request_b: str
+    resource: str
+    kind: ConflictKind
+    time_s: float
+
+
+def fleet_conflicts(
+    plans: Sequence[Plan],
+    network: Network,
+    headway_s: float = DEFAULT_HEADWAY_S,
+    planner: str | None = None,
+) -> list[FleetConflict]:
+    """Every pair of one fleet's delivered plans that meet on a corridor, station or crossing.
+
+    Each plan's legs are checked against the legs of the plans before it (in the given order),
+    one conflict per leg and booked item met.
+    """
+    _check_headway(headway_s)
+    name = planner if planner is not None else (plans[0].planner if plans else "")
+    air = MemoryAirspaceCalendar.for_network(network, headway_s)
+    found: list[FleetConflict] = []
+    for plan in plans:
+        if not plan.delivered:
+            continue
+        legs = [
+            (
+                network.segment_index(network.index(f.origin), network.index(f.target)),
+                f.depart_s,
+                f.arrive_s,
+            )
+            for f in plan.flights
+        ]
+        for k, d0, d1 in legs:
+            for c in leg_conflicts(air, k, d0, d1, ignore=plan.request.id):
+                found.append(FleetConflict(name, c.owner, plan.request.id, c.resource, c.kind, d0))
+        air.book(plan.request.id, legs, check=False)
+    return found
+
+
 def _min_gap(da: float, aa: float, fwd_a: bool, db: float, ab: float, fwd_b: bool) -> float:
     """Smallest |passing-time difference| of two flights along one segment [s]."""
     # Passing time at fraction x of the segment (from its first station), for x = 0 and 1.
@@ -172,13 +254,25 @@ def _min_gap(da: float, aa: float, fwd_a: bool, db: float, ab: float, fwd_b: boo
 
 
 def summarise_conflicts(
-    plans_by_planner: Mapping[str, Sequence[Plan]], headway_s: float = DEFAULT_HEADWAY_S
+    plans_by_planner: Mapping[str, Sequence[Plan]],
+    headway_s: float = DEFAULT_HEADWAY_S,
+    network: Network | None = None,
 ) -> list[ConflictSummary]:
-    """Per planner: deliveries, conflicts, head-on conflicts and distinct drone pairs."""
+    """Per planner: deliveries, segment and head-on conflicts, distinct drone pairs, and with
+    ``network`` the station and crossing conflicts too."""
     out = []
     for name, plans in plans_by_planner.items():
         found = segment_conflicts(plans, headway_s, planner=name)
         pairs = {frozenset((c.request_a, c.request_b)) for c in found}
+        stations = crossings = None
+        if network is not None:
+            points = [
+                c
+                for c in fleet_conflicts(plans, network, headway_s, planner=name)
+                if c.kind in ("station", "crossing")
+            ]
+            stations = sum(1 for c in points if c.kind == "station")
+            crossings = len(points) - stations
         out.append(
             ConflictSummary(
                 planner=name,
@@ -187,30 +281,45 @@ def summarise_conflicts(
                 head_on=sum(1 for c in found if c.kind == "head-on"),
                 drone_pairs=len(pairs),
                 headway_s=headway_s,
+                at_stations=stations,
+                at_crossings=crossings,
             )
         )
     return out
 
 
 def conflicts_section(
-    plans_by_planner: Mapping[str, Sequence[Plan]], headway_s: float = DEFAULT_HEADWAY_S
+    plans_by_planner: Mapping[str, Sequence[Plan]],
+    headway_s: float = DEFAULT_HEADWAY_S,
+    network: Network | None = None,
+    deconflicted: bool = False,
 ) -> str:
     """The report's Markdown section on in-air conflicts."""
-    rows = summarise_conflicts(plans_by_planner, headway_s)
+    rows = summarise_conflicts(plans_by_planner, headway_s, network)
+    points = network is not None
+    said = (
+        "The fleets were deconflicted: every plan kept clear of the flights booked before it."
+        if deconflicted
+        else "The plans ignore each other in the air; these are the encounters an operator "
+        "would have to separate."
+    )
     lines = [
         "## In-air conflicts",
         "",
         f"Pairs of drones of one fleet on the same segment within a {headway_s:g} s headway "
-        "(same direction, or head-on: meeting on the segment). The plans ignore each other in "
-        "the air; these are the encounters an operator would have to separate.",
+        "(same direction, or head-on: meeting on the segment)"
+        + (", and passes of one station or one crossing within it" if points else "")
+        + f". {said}",
         "",
-        "| planner | deliveries | conflicts | head-on | drone pairs | per 1000 deliveries |",
-        "|---|---|---|---|---|---|",
+        "| planner | deliveries | conflicts | head-on | drone pairs | per 1000 deliveries |"
+        + (" at stations | at crossings |" if points else ""),
+        "|---|---|---|---|---|---|" + ("---|---|" if points else ""),
     ]
     for r in rows:
         per = f"{r.per_1000:.1f}" if r.deliveries else "-"
+        extra = f" {r.at_stations} | {r.at_crossings} |" if points else ""
         lines.append(
             f"| {r.planner} | {r.deliveries} | {r.conflicts} | {r.head_on} | {r.drone_pairs} "
-            f"| {per} |"
+            f"| {per} |{extra}"
         )
     return "\n".join(lines) + "\n"

@@ -154,7 +154,10 @@ class ExperimentConfig:
         Payload levels the requests draw from, uniformly (None: the drone's own levels) [kg].
     conflict_headway_s
         Headway below which two drones on one segment count as an in-air conflict in the
-        report [s] (:mod:`skyroute.simulation.conflicts`).
+        report [s] (:mod:`skyroute.simulation.conflicts`), and the headway deconfliction keeps.
+    deconflict
+        Keep every fleet's booked flights apart in the air (:mod:`skyroute.model.airspace`),
+        and run the same requests without for the report's deconfliction table.
     """
 
     network: str | None = None
@@ -179,6 +182,7 @@ class ExperimentConfig:
     preset: str = "paper"
     payloads_kg: tuple[float, ...] | None = None
     conflict_headway_s: float = DEFAULT_HEADWAY_S
+    deconflict: bool = False
 
     def __post_init__(self) -> None:
         if not 1 <= self.requests <= MAX_REQUESTS:
@@ -256,7 +260,7 @@ class ExperimentConfig:
 
 def preset_names() -> list[str]:
     """Names of the experiment presets."""
-    return ["paper", "paper-x50"]
+    return ["paper", "paper-x50", "deconflict"]
 
 
 def preset_config(name: str) -> ExperimentConfig:
@@ -270,6 +274,9 @@ def preset_config(name: str) -> ExperimentConfig:
     ``paper-x50``
         The seed's scale factor 50 read literally on the real coordinates, with the
         catalogue drone's 20 % reserve (the settings of earlier releases), no sensitivity runs.
+    ``deconflict``
+        The ``paper`` settings with every fleet deconflicted in the air at the 5 s headway
+        (ours, beyond the seed), compared with the same requests without; no sensitivity runs.
 
     Raises
     ------
@@ -278,6 +285,8 @@ def preset_config(name: str) -> ExperimentConfig:
     """
     if name == "paper":
         return ExperimentConfig(sensitivity_scales=SENSITIVITY_SCALES)
+    if name == "deconflict":
+        return ExperimentConfig(deconflict=True, preset="deconflict")
     if name == "paper-x50":
         return ExperimentConfig(distance_scale=50.0, reserve_pct=None, preset="paper-x50")
     raise ValidationError(
@@ -309,6 +318,8 @@ class ExperimentResult:
         Wall time of the simulation [s].
     sensitivity
         The runs at the configured sensitivity scales.
+    undeconflicted
+        With ``deconflict``: the same requests planned without deconfliction.
     """
 
     config: ExperimentConfig
@@ -320,6 +331,7 @@ class ExperimentResult:
     intermediate_nodes: dict[str, int]
     wall_s: float
     sensitivity: list[ScaleOutcome] = field(default_factory=list)
+    undeconflicted: dict[str, list[Plan]] | None = None
 
     def rows(self) -> list[dict[str, Any]]:
         """One row per request and planner (the columns of ``results.csv``)."""
@@ -398,6 +410,9 @@ def run_experiment(
         sensitivity scale has finished (for progress shown without a terminal).
     """
     result = _simulate(config, progress, log)
+    if config.deconflict:
+        free = _simulate(dataclasses.replace(config, deconflict=False), None, log)
+        result.undeconflicted = free.plans
     n = min(config.sensitivity_requests, config.requests)
     for scale in config.sensitivity_scales:
         sub = dataclasses.replace(
@@ -466,6 +481,7 @@ def _simulate(
         planners,
         background=Background(config.background_utilisation, bg_seed),
         progress=tick,
+        headway_s=config.conflict_headway_s if config.deconflict else None,
     )
     wall = time.perf_counter() - t0
     return ExperimentResult(

@@ -11,6 +11,7 @@ import numpy as np
 from skyroute.model.plan import Plan
 from skyroute.simulation.claims import Claim, outcomes_from_plans, seed_claims, wind_sample
 from skyroute.simulation.conflicts import conflicts_section
+from skyroute.simulation.deconfliction import deconfliction_rows, deconfliction_section
 from skyroute.simulation.regime import (
     flown_through,
     flyable_share,
@@ -362,5 +363,11 @@ def render_markdown(
         "![(e)](fig_e_summary_table.png)",
         "",
     ]
-    lines.append(conflicts_section(result.plans, result.config.conflict_headway_s))
+    headway = result.config.conflict_headway_s
+    lines.append(
+        conflicts_section(result.plans, headway, result.network, result.config.deconflict)
+    )
+    if result.undeconflicted is not None:
+        rows = deconfliction_rows(result.network, result.plans, result.undeconflicted, headway)
+        lines += ["", deconfliction_section(rows, headway)]
     return "\n".join(lines)
