@@ -38,12 +38,13 @@ def _scales(text: str | None) -> tuple[float, ...] | None:
 @click.command("experiment")
 @click.option(
     "--preset",
-    type=click.Choice(["paper", "paper-x50"]),
+    type=click.Choice(["paper", "paper-x50", "deconflict"]),
     default="paper",
     show_default=True,
     help="Settings to start from: 'paper' (distance scale 10, reserve 0, scale-sensitivity "
-    "runs) or 'paper-x50' (the seed's factor 50 read literally, catalogue reserve). See the "
-    "README's main-job section.",
+    "runs), 'paper-x50' (the seed's factor 50 read literally, catalogue reserve) or "
+    "'deconflict' (paper settings, fleets kept apart in the air). See the README's main-job "
+    "section.",
 )
 @click.option(
     "--requests",
