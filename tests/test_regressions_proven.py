@@ -45,11 +45,13 @@ def test_heuristics_claim_nothing(m100) -> None:
         assert plan.to_dict()["proven_optimal"] is (True if name == "optimal" else None), name
 
 
-def test_a_wind_series_is_not_proven(m100) -> None:
+def test_a_wind_series_is_proven_by_the_search_with_ground_waits(m100) -> None:
     series = WindSeries((0.0, 600.0), (2.0, 7.0), (0.0, 90.0))
     plan = get_planner("optimal").plan(Context(_net(), m100, series), REQ)
     assert plan.delivered
-    assert plan.proven_optimal is False
+    assert plan.proven_optimal is True
+    hover = Context(_net(), m100, series, hover_while_waiting=True)  # the reference search
+    assert get_planner("optimal").plan(hover, REQ).proven_optimal is False
     steady = WindSeries((0.0, 600.0), (2.0, 2.0), (0.0, 0.0))  # two rows, one wind
     assert get_planner("optimal").plan(Context(_net(), m100, steady), REQ).proven_optimal is True
     assert get_planner("optimal").plan(
@@ -75,14 +77,18 @@ def test_out_of_budget_is_not_proven(m100) -> None:
     assert plan.proven_optimal is False
 
 
-def test_proven_infeasible_only_in_a_constant_wind(m100) -> None:
+def test_proven_infeasible_unless_hovering_in_a_changing_wind(m100) -> None:
     far = line_network(9000.0, n=3, pads=1)  # every leg beyond the battery
     req = Request("r", "L0", "L2", 0.0, 0.5)
     plan = get_planner("optimal").plan(Context(far, m100), req)
     assert not plan.delivered
     assert plan.proven_optimal is True
     series = WindSeries((0.0, 600.0), (2.0, 7.0), (0.0, 90.0))
-    assert get_planner("optimal").plan(Context(far, m100, series), req).proven_optimal is False
+    failed = get_planner("optimal").plan(Context(far, m100, series), req)
+    assert failed.reason.startswith("no route")
+    assert failed.proven_optimal is True
+    hover = Context(far, m100, series, hover_while_waiting=True)
+    assert get_planner("optimal").plan(hover, req).proven_optimal is False
 
 
 def test_cli_json_and_table_show_the_flag(tmp_path: Path) -> None:
@@ -92,13 +98,13 @@ def test_cli_json_and_table_show_the_flag(tmp_path: Path) -> None:
             "--payload-kg", "1.0", "--planner"]
     out = CliRunner().invoke(main, [*base, "optimal", "--json", "--wind-file", str(wind)])
     assert out.exit_code == 0, out.output
-    assert json.loads(out.output)[0]["proven_optimal"] is False
+    assert json.loads(out.output)[0]["proven_optimal"] is True  # the search waits on the ground
     out = CliRunner().invoke(main, [*base, "optimal", "--json"])
     assert json.loads(out.output)[0]["proven_optimal"] is True
     table = CliRunner().invoke(main, [*base, "optimal", "--wind-file", str(wind)])
     assert table.exit_code == 0, table.output
     header, row = _table_cells(table.output, "planner"), _table_cells(table.output, "optimal")
-    assert row[header.index("proven optimal")] == "no"
+    assert row[header.index("proven optimal")] == "yes"
     table = CliRunner().invoke(main, [*base, "los"])
     assert _table_cells(table.output, "los")[header.index("proven optimal")] == "-"
 

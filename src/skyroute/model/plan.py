@@ -123,8 +123,8 @@ class Plan:
     proven_optimal
         ``True`` when the planner proved that no plan delivers earlier (for an unsuccessful
         plan: that none delivers at all); ``False`` when a planner that aims at the optimum
-        could not prove it (``optimal`` under a wind series, with hovering waits that slowed
-        its plan, or out of search budget); ``None`` for heuristics, which claim nothing.
+        could not prove it (``optimal`` with hovering waits that slowed its plan or under a
+        wind series, or out of search budget); ``None`` for heuristics, which claim nothing.
     """
 
     request: Request

@@ -1,10 +1,13 @@
 """When the exact planner's optimality argument covers the plan it returns.
 
-``optimal``'s proof (docs/optimal.md) assumes a constant wind and waits that cost nothing.
+This covers the searches without booked flights in a constant wind; under a changing wind or
+around booked flights ``optimal`` runs the safe-interval search, which proves its own plans
+(docs/optimal.md). Their proof assumes waits that cost nothing.
 
-* Under a wind that changes over time, flights are not FIFO and the search prices each leg
-  at its label's earliest departure: its plan is not proven optimal, and when it finds none,
-  infeasibility is not proven either.
+* Under a wind that changes over time with hovering waits (the one case the safe-interval
+  search does not take), the reference search prices each leg at its label's earliest
+  departure: its plan is not proven optimal, and when it finds none, infeasibility is not
+  proven either.
 * With hovering waits the search ignores the energy a wait drains, which only makes trips
   easier: its answer is a lower bound on the true optimum. A plan whose evaluated arrival
   equals the search's arrival is therefore optimal; a plan the waits slowed, or one the
