@@ -50,6 +50,7 @@ from skyroute.planners._bounds import (
     Charging,
     SearchBudgetExceeded,
     lower_bounds,
+    search_key,
 )
 
 WIND_EDGE_S = 1e-6
@@ -204,15 +205,10 @@ class AirspaceSearch:
     def key(self, lab: _Label) -> float:
         if lab.goal:
             return lab.t0
-        drone = self.ctx.drone
-        need = self.bounds.energy_soc[lab.node] + (
-            drone.takeoff_j / drone.capacity_j if lab.landed else 0.0
+        full_first = self.charging == "full" and self.route is None
+        return search_key(
+            self.bounds, self.ctx.drone, lab.node, lab.t0, lab.s0, lab.landed, full_first
         )
-        short = need - (lab.s0 - drone.reserve_fraction)
-        if short > 0 and self.charging == "full" and self.route is None:
-            short = max(short, drone.charging.full_soc - lab.s0)
-        charge = short * drone.charging.min_seconds_per_soc if short > 0 else 0.0
-        return lab.t0 + float(self.bounds.time_s[lab.node]) + charge
 
     def push(self, lab: _Label) -> None:
         key = self.key(lab)

@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from skyroute.model.drones import DroneSpec
 from skyroute.model.evaluate import Context
 from skyroute.model.pricing import price_segments, wind_triangle
 from skyroute.model.request import Request
@@ -56,6 +57,30 @@ class Bounds:
 
     time_s: FloatArray
     energy_soc: FloatArray
+
+
+def search_key(
+    bounds: Bounds,
+    drone: DroneSpec,
+    node: int,
+    t0: float,
+    s0: float,
+    landed: bool,
+    full_first: bool,
+) -> float:
+    """The A* key of a label: its earliest time plus a lower bound on the rest [s].
+
+    The bound is the straight-line time from ``node`` plus the charging that the straight
+    line's least energy (and a take-off when ``landed``) still needs beyond the charge ``s0``.
+    With ``full_first`` (charging to full) a stop that is needed charges from below ``s0`` to
+    full, so at least ``full_soc - s0`` is charged.
+    """
+    need = bounds.energy_soc[node] + (drone.takeoff_j / drone.capacity_j if landed else 0.0)
+    short = need - (s0 - drone.reserve_fraction)
+    if short > 0 and full_first:
+        short = max(short, drone.charging.full_soc - s0)
+    charge = short * drone.charging.min_seconds_per_soc if short > 0 else 0.0
+    return t0 + float(bounds.time_s[node]) + charge
 
 
 def lower_bounds(ctx: Context, request: Request, dst: int) -> Bounds:

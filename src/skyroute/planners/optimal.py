@@ -49,6 +49,7 @@ from skyroute.planners._bounds import (
     Charging,
     SearchBudgetExceeded,
     lower_bounds,
+    search_key,
 )
 from skyroute.planners._exactness import ARRIVAL_TOLERANCE_S, proven_optimal, wind_is_constant
 from skyroute.planners.base import timed_planner
@@ -117,16 +118,15 @@ class _Search:
     def key(self, lab: _Label) -> float:
         if lab.goal:
             return lab.t0
-        drone = self.ctx.drone
-        need = self.bounds.energy_soc[lab.node] + (
-            drone.takeoff_j / drone.capacity_j if lab.landed else 0.0
+        return search_key(
+            self.bounds,
+            self.ctx.drone,
+            lab.node,
+            lab.t0,
+            lab.s0,
+            lab.landed,
+            self.charging == "full",
         )
-        short = need - (lab.s0 - drone.reserve_fraction)
-        if short > 0 and self.charging == "full":
-            # a stop is unavoidable, and the first one charges from below s0 to full
-            short = max(short, drone.charging.full_soc - lab.s0)
-        charge = short * drone.charging.min_seconds_per_soc if short > 0 else 0.0
-        return lab.t0 + float(self.bounds.time_s[lab.node]) + charge
 
     def push(self, lab: _Label) -> None:
         key = self.key(lab)
@@ -381,9 +381,7 @@ class OptimalPlanner:
                 "charging: 'partial' needs a linear charging model, got "
                 f"{type(ctx.drone.charging).__name__}"
             )
-        if ctx.airspace_busy or not (
-            wind_is_constant(ctx.wind) or ctx.hover_while_waiting
-        ):
+        if ctx.airspace_busy or not (wind_is_constant(ctx.wind) or ctx.hover_while_waiting):
             return self._plan_around(ctx, request, src, dst)
         engine = self.engine
         if engine == "auto":
@@ -400,20 +398,21 @@ class OptimalPlanner:
             else:
                 found = search_python(ctx, request, src, dst, self.charging, self.max_expansions)
         except SearchBudgetExceeded as exc:
-            failed = unsuccessful(request, self.name, f"{exc}; no plan proven optimal")
-            return dataclasses.replace(failed, proven_optimal=False)
+            return self._failed(request, f"{exc}; no plan proven optimal", False)
         if found is None:
-            failed = unsuccessful(
+            return self._failed(
                 request,
-                self.name,
                 "no route: no walk with any stops reaches the destination on this battery",
+                proven_optimal(ctx, None, None),
             )
-            return dataclasses.replace(failed, proven_optimal=proven_optimal(ctx, None, None))
         route, stops, label_time = found
         plan = evaluate(ctx, request, route, stops, planner=self.name)
         plan.extra["label_arrival_s"] = label_time
         return dataclasses.replace(plan, proven_optimal=proven_optimal(ctx, plan, label_time))
 
+    def _failed(self, request: Request, reason: str, proven: bool) -> Plan:
+        failed = unsuccessful(request, self.name, reason)
+        return dataclasses.replace(failed, proven_optimal=proven)
 
     def _plan_around(self, ctx: Context, request: Request, src: int, dst: int) -> Plan:
         """The safe-interval search: booked flights, a changing wind, waits on the ground."""
@@ -421,16 +420,14 @@ class OptimalPlanner:
         try:
             goal = search.run(self.max_expansions)
         except SearchBudgetExceeded as exc:
-            failed = unsuccessful(request, self.name, f"{exc}; no plan proven optimal")
-            return dataclasses.replace(failed, proven_optimal=False)
-        if goal is None:
-            failed = unsuccessful(
+            return self._failed(request, f"{exc}; no plan proven optimal", False)
+        if goal is None:  # the search is complete: nothing was left unexplored
+            return self._failed(
                 request,
-                self.name,
                 "no route: no walk with any stops and waits on the ground reaches the "
                 "destination on this battery clear of booked flights",
+                True,
             )
-            return dataclasses.replace(failed, proven_optimal=True)
         route, stops, departures = search.decisions(goal)
         plan = evaluate(ctx, request, route, stops, planner=self.name, departures=departures)
         plan.extra["label_arrival_s"] = goal.t0
