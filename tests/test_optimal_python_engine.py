@@ -45,8 +45,7 @@ def test_python_engine_full_charging_equals_bruteforce(seed: int) -> None:
     legs = max(MAX_LEGS, len(plan.flights) if plan.delivered else 0)
     if legs > MAX_LEGS_CAP:
         pytest.skip("optimum too long to enumerate")
-    args = (inst.net, inst.drone, inst.wind, inst.calendar, inst.request)
-    brute = brute_force_optimal(*args, legs)
+    brute = brute_force_optimal(inst.world, inst.request, legs)
     where = (inst.describe(), brute, plan.route, plan.reason)
     assert plan.delivered == (brute is not None), where
     if brute is None:

@@ -6,6 +6,7 @@ Every instance is built from its seed, so a failure names the seed that reproduc
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -14,6 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 from oracle.bruteforce import (
+    Model,
     SearchBudgetExceeded,
     brute_force_exhaustive,
     brute_force_optimal,
@@ -22,14 +24,20 @@ from oracle.bruteforce import (
     simple_paths,
     simulate,
 )
+from oracle.charging import Charging
+from oracle.drones import load_drone
+from oracle.network import Network as OracleNetwork
+from oracle.pads import Pads
+from oracle.physics import price_leg
+from oracle.wind import Wind
+from oracle.world import World
 
+from skyroute.io.geojson import network_from_geojson
 from skyroute.model.charging import ExponentialCharging
 from skyroute.model.drones import get_drone
-from skyroute.model.geo import LocalProjection
 from skyroute.model.network import Network
 from skyroute.model.pads import MemoryPadCalendar, add_background_traffic
 from skyroute.model.plan import Flight, Stop
-from skyroute.model.pricing import price_segments
 from skyroute.model.request import Request
 from skyroute.model.wind import ConstantWind, WindSeries
 
@@ -38,9 +46,57 @@ M_PER_DEG_LAT = 110_574.0
 M_PER_DEG_LON = 111_320.0 * math.cos(math.radians(LAT0))
 
 
+def network_file(ids: list[str], lon: Any, lat: Any, altitude_m: Any, pads: Any,
+                 los_range_m: float, pairs: list[tuple[int, int]] | None = None) -> dict:
+    """A network file (parsed GeoJSON) from plain station data; both sides read it."""
+    feats = [{"type": "Feature", "geometry": {"type": "Point",
+                                              "coordinates": [float(lon[i]), float(lat[i])]},
+              "properties": {"kind": "station", "id": sid, "name": sid,
+                             "altitude_m": float(altitude_m[i]), "pads": int(pads[i])}}
+             for i, sid in enumerate(ids)]
+    for u, v in pairs or []:
+        feats.append({"type": "Feature", "geometry": {"type": "LineString", "coordinates": [
+            [float(lon[u]), float(lat[u])], [float(lon[v]), float(lat[v])]]},
+            "properties": {"kind": "segment", "from": ids[u], "to": ids[v]}})
+    return {"type": "FeatureCollection", "features": feats,
+            "properties": {"name": "oracle", "los_range_m": float(los_range_m)}}
+
+
+def both_networks(data: dict) -> tuple[Network, OracleNetwork]:
+    """The library's network and the oracle's, each read from the same file."""
+    return network_from_geojson(data, "oracle"), OracleNetwork.from_geojson(data)
+
+
+def both_drones(name: str, *, air_speed: float | None = None,
+                exponential: tuple[float, float] | None = None,
+                max_airspeed: float | None = None) -> tuple[Any, Any]:
+    """The library's catalogue drone and the oracle's ``drones.toml`` one, with the same
+    settings changed on each."""
+    lib, mine = get_drone(name), load_drone(name)
+    if air_speed is not None:
+        lib = lib.with_speed("air", air_speed)
+        mine = mine.but(speed_policy="air", cruise_speed_mps=air_speed)
+    if exponential is not None:
+        lib = dataclasses.replace(lib, charging=ExponentialCharging(*exponential))
+        mine = mine.but(charging=Charging.exponential(*exponential))
+    if max_airspeed is not None:
+        lib = dataclasses.replace(lib, max_airspeed_mps=max_airspeed)
+        mine = mine.but(max_airspeed_mps=max_airspeed)
+    return lib, mine
+
+
+def both_winds(times: list[float] | None, speeds: list[float],
+               froms: list[float]) -> tuple[Any, Wind]:
+    """A constant wind (``times`` None) or a series, for the library and the oracle."""
+    if times is None:
+        return ConstantWind(speeds[0], froms[0]), Wind.constant(speeds[0], froms[0])
+    return (WindSeries(tuple(times), tuple(speeds), tuple(froms)),
+            Wind.series(times, speeds, froms))
+
+
 @dataclass
 class Instance:
-    """One random planning problem."""
+    """One random planning problem, as the library sees it and as the oracle does."""
 
     seed: int
     net: Network
@@ -48,11 +104,23 @@ class Instance:
     wind: Any
     calendar: MemoryPadCalendar
     request: Request
+    world: World
 
     def ctx(self) -> Any:
         from skyroute.model.evaluate import Context
 
         return Context(self.net, self.drone, self.wind, self.calendar)
+
+    def reserve(self, station: int, pad: int, start_s: float, end_s: float) -> None:
+        """Commit one reservation on both calendars."""
+        self.calendar.reserve(station, pad, start_s, end_s, owner="test")
+        self.world.pads.reserve(station, pad, start_s, end_s)
+
+    def scaled(self, scale: float) -> Instance:
+        """The same instance at another distance scale (both sides)."""
+        return dataclasses.replace(
+            self, net=self.net.scaled(scale),
+            world=dataclasses.replace(self.world, network=self.world.network.scaled(scale)))
 
     def describe(self) -> str:
         return (f"seed={self.seed} n={self.net.n_stations} segs={self.net.n_segments} "
@@ -60,14 +128,15 @@ class Instance:
                 f"wind={self.wind} req={self.request}")
 
 
-@functools.cache
-def _projection() -> LocalProjection:
-    """One local projection for every test network (building a pyproj CRS is slow)."""
-    return LocalProjection(LON0, LAT0)
+def make_world(net: Network, mine: OracleNetwork, drone: Any, oracle_drone: Any, wind: Any,
+               oracle_wind: Wind, request: Request, seed: int = 0) -> Instance:
+    """An instance with empty calendars."""
+    return Instance(seed, net, drone, wind, MemoryPadCalendar.for_network(net.pads), request,
+                    World(mine, oracle_drone, oracle_wind, Pads(mine.pads)))
 
 
 def _random_network(rng: np.random.Generator, n_lo: int, n_hi: int,
-                    pads_hi: int = 3) -> Network:
+                    pads_hi: int = 3) -> tuple[Network, OracleNetwork]:
     """Random stations near (151.2, -33.87), strongly connected but not complete."""
     while True:
         n = int(rng.integers(n_lo, n_hi + 1))
@@ -76,14 +145,21 @@ def _random_network(rng: np.random.Generator, n_lo: int, n_hi: int,
         y = rng.uniform(-half, half, n)
         los = float(rng.uniform(0.55, 0.9)) * half * 1.4
         pads = rng.integers(0, pads_hi + 1, n)
-        net = Network.build(
-            name="oracle", ids=[f"S{i}" for i in range(n)], names=[f"S{i}" for i in range(n)],
-            lon=LON0 + x / M_PER_DEG_LON, lat=LAT0 + y / M_PER_DEG_LAT,
-            altitude_m=rng.uniform(15.0, 80.0, n).round(1), pads=pads, los_range_m=los,
-            projection=_projection(),
-        )
+        data = network_file([f"S{i}" for i in range(n)], LON0 + x / M_PER_DEG_LON,
+                            LAT0 + y / M_PER_DEG_LAT, rng.uniform(15.0, 80.0, n).round(1),
+                            pads, los)
+        net = network_from_geojson(data, "oracle")
         if len(net.components()) == 1 and net.n_segments < n * (n - 1) and (pads >= 1).sum() >= 2:
-            return net
+            return net, OracleNetwork.from_geojson(data)
+
+
+def median_cruise_j(mine: OracleNetwork, drone: Any, payload: float, speed: float,
+                    from_deg: float) -> float | None:
+    """Median level-flight energy of the segments at scale 1, by the oracle's physics."""
+    priced = [price_leg(drone, lk.length_m, lk.heading_rad, 0.0, payload, speed, from_deg)
+              for lk in mine.links()]
+    finite = [p[1] for p in priced if p is not None]
+    return float(np.median(finite)) if finite else None
 
 
 def make_instance(seed: int, *, n_lo: int = 6, n_hi: int = 9, frac: tuple[float, float] = (
@@ -96,38 +172,35 @@ def make_instance(seed: int, *, n_lo: int = 6, n_hi: int = 9, frac: tuple[float,
     and a time-varying wind.
     """
     rng = np.random.default_rng(seed)
-    net = _random_network(rng, n_lo, n_hi)
-    drone = get_drone("m100")
+    net, mine = _random_network(rng, n_lo, n_hi)
+    drone, oracle_drone = both_drones("m100")
     payload = float(rng.uniform(0.0, drone.max_payload_kg))
+    air = float(rng.uniform(6.0, 12.0)) if varied and rng.random() < 0.3 else None
+    expo = None
     if varied and rng.random() < 0.3:
-        drone = drone.with_speed("air", float(rng.uniform(6.0, 12.0)))
-    if varied and rng.random() < 0.3:
-        import dataclasses
-
-        drone = dataclasses.replace(drone, charging=ExponentialCharging(
-            tau_s=float(rng.uniform(600.0, 1500.0)), full_soc=float(rng.uniform(0.9, 0.99))))
+        expo = (float(rng.uniform(600.0, 1500.0)), float(rng.uniform(0.9, 0.99)))
+    drone, oracle_drone = both_drones("m100", air_speed=air, exponential=expo)
     speed, from_deg = float(rng.uniform(0.0, 8.0)), float(rng.uniform(0.0, 360.0))
     # Distance scale from the cruise energy per metre (no climb) under this wind.
-    p = price_segments(drone, net.segments.geometric_length_m, net.segments.heading_rad,
-                       np.zeros(net.n_segments), payload, speed, from_deg)
-    finite = p.energy_j[np.isfinite(p.energy_j)]
-    median = float(np.median(finite)) if finite.size else float(np.median(
-        net.segments.geometric_length_m)) * 50.0
+    median = median_cruise_j(mine, oracle_drone, payload, speed, from_deg)
+    if median is None:
+        median = float(np.median(net.segments.geometric_length_m)) * 50.0
     target = float(rng.uniform(*frac)) * drone.usable_j - drone.takeoff_j - drone.landing_j
-    net = net.scaled(max(target / median, 0.05))
+    scale = max(target / median, 0.05)
 
     release = float(rng.uniform(0.0, 3600.0))
     if varied and rng.random() < 0.5:
         k = int(rng.integers(2, 5))
         times = np.sort(rng.uniform(release - 100.0, release + 4000.0, k))
         times[0] = min(times[0], release - 1.0)
-        wind: Any = WindSeries(tuple(float(t) for t in times),
-                               tuple(float(s) for s in rng.uniform(0.0, 8.0, k)),
-                               tuple(float(d) for d in rng.uniform(0.0, 360.0, k)))
+        wind, oracle_wind = both_winds([float(t) for t in times],
+                                       [float(s) for s in rng.uniform(0.0, 8.0, k)],
+                                       [float(d) for d in rng.uniform(0.0, 360.0, k)])
     else:
-        wind = ConstantWind(speed, from_deg)
+        wind, oracle_wind = both_winds(None, [speed], [from_deg])
 
-    calendar = MemoryPadCalendar.for_network(net.pads)
+    inst = make_world(net, mine, drone, oracle_drone, wind, oracle_wind,
+                      Request(f"r{seed}", "S0", "S1", release, payload), seed).scaled(scale)
     for station in range(net.n_stations):
         for pad in range(int(net.pads[station])):
             if rng.random() > busy:
@@ -135,27 +208,30 @@ def make_instance(seed: int, *, n_lo: int = 6, n_hi: int = 9, frac: tuple[float,
             t = release + float(rng.uniform(-1500.0, 1500.0))
             while t < release + 12_000.0:
                 length = float(rng.uniform(60.0, 2500.0))
-                calendar.reserve(station, pad, t, t + length, owner="test")
+                inst.reserve(station, pad, t, t + length)
                 t += length + float(rng.choice([0.0, rng.exponential(600.0)]))
     if rng.random() < 0.2:
+        # Background traffic replaces them: its reservations are input data of both sides.
         extra = MemoryPadCalendar.for_network(net.pads)
         add_background_traffic(extra, int(rng.integers(1 << 30)), 0.4,
                                (release, release + 12_000.0))
-        calendar = extra
+        inst.calendar = extra
+        inst.world.pads = Pads.with_reservations(
+            mine.pads, [(r.station, r.pad, r.start_s, r.end_s) for r in extra.reservations()])
 
     # Prefer a source and destination that are not neighbours, so that stops are needed.
-    adjacent = set(zip(net.segments.src.tolist(), net.segments.dst.tolist(), strict=True))
-    pairs = [(u, v) for u in range(net.n_stations) for v in range(net.n_stations)
-             if u != v and net.pads[v] >= 1]
+    adjacent = {(lk.u, lk.v) for lk in mine.links()}
+    pairs = [(u, v) for u in range(mine.n) for v in range(mine.n)
+             if u != v and mine.pads[v] >= 1]
     far = [pair for pair in pairs if pair not in adjacent]
     src, dst = (far or pairs)[int(rng.integers(len(far or pairs)))]
-    request = Request(f"r{seed}", net.ids[src], net.ids[dst], release, payload)
-    return Instance(seed, net, drone, wind, calendar, request)
+    inst.request = Request(f"r{seed}", mine.ids[src], mine.ids[dst], release, payload)
+    return inst
 
 
 # ---------------------------------------------------------------------------- helpers
 def _idx(inst: Instance, station_id: str) -> int:
-    return inst.net.index(station_id)
+    return inst.world.network.index(station_id)
 
 
 def plan_route_stops(inst: Instance, plan: Any) -> tuple[list[int], dict[int, float]]:
@@ -187,7 +263,7 @@ def assert_plan_resimulates(inst: Instance, plan: Any) -> None:
     if not plan.delivered:
         return
     route, stops = plan_route_stops(inst, plan)
-    out = simulate(inst.net, inst.drone, inst.wind, inst.calendar, inst.request, route, stops)
+    out = simulate(inst.world, inst.request, route, stops)
     assert out.delivered, (inst.describe(), plan.route, stops, out)
     release = inst.request.release_s
     assert out.arrival_s - release == pytest.approx(plan.delivery_time_s, rel=1e-9, abs=1e-6), (
@@ -196,16 +272,23 @@ def assert_plan_resimulates(inst: Instance, plan: Any) -> None:
         inst.describe(), plan.route, stops)
 
 
+def _successors(inst: Instance) -> list[list[int]]:
+    """Targets of each station's segments, from the oracle's network."""
+    out: list[list[int]] = [[] for _ in range(inst.world.network.n)]
+    for lk in inst.world.network.links():
+        out[lk.u].append(lk.v)
+    return out
+
+
 def _bfs_path(inst: Instance, start: int, goal: int) -> list[int] | None:
     """Fewest-legs path start -> goal (goal only at the end), excluding ``start``."""
-    net = inst.net
+    out = _successors(inst)
     prev = {start: -1}
     frontier = [start]
     while frontier:
         nxt = []
         for u in frontier:
-            for k in range(int(net.segments.indptr[u]), int(net.segments.indptr[u + 1])):
-                v = int(net.segments.dst[k])
+            for v in out[u]:
                 if v in prev:
                     continue
                 prev[v] = u
@@ -224,21 +307,22 @@ def random_walk_and_stops(inst: Instance, rng: np.random.Generator) -> tuple[
         list[int], dict[int, float]]:
     """A random walk source -> destination (destination only at its end; sometimes with a
     hop that has no segment) and random stop decisions and targets."""
-    net = inst.net
+    net = inst.world.network
+    out = _successors(inst)
     src, dst = _idx(inst, inst.request.source), _idx(inst, inst.request.destination)
     walk = [src]
     for _ in range(int(rng.integers(0, 6))):
         u = walk[-1]
         if rng.random() < 0.04:
-            choices = [v for v in range(net.n_stations) if v not in (u, dst)]
+            choices = [v for v in range(net.n) if v not in (u, dst)]
         else:
-            choices = [int(v) for v in net.segments.dst[net.out_segments(u)] if v != dst]
+            choices = [v for v in out[u] if v != dst]
         if not choices:
             break
         walk.append(int(rng.choice(choices)))
     tail = _bfs_path(inst, walk[-1], dst)
     walk += tail if tail is not None else [dst]
-    full = inst.drone.charging.full_soc
+    full = inst.world.drone.charging.full_soc
     stops: dict[int, float] = {}
     for pos in range(1, len(walk) - 1):
         # Mostly stops at stations with pads (a few impossible ones), mostly high targets.
@@ -259,8 +343,7 @@ def test_evaluator_matches_oracle_simulation(seed: int) -> None:
     release = inst.request.release_s
     for _ in range(4):
         walk, stops = random_walk_and_stops(inst, rng)
-        mine = simulate(inst.net, inst.drone, inst.wind, inst.calendar, inst.request, walk,
-                        stops)
+        mine = simulate(inst.world, inst.request, walk, stops)
         plan = evaluate(ctx, inst.request, walk, stops, planner="x")
         where = (inst.describe(), walk, stops, mine, plan.reason)
         assert plan.delivered == mine.delivered, where
@@ -279,7 +362,7 @@ def test_evaluator_matches_oracle_simulation(seed: int) -> None:
 def test_oracle_pruning_does_not_change_the_optimum(seed: int) -> None:
     """Branch-and-bound == no bound == every walk and stop subset through simulate()."""
     inst = make_instance(20_000 + seed, n_hi=8, frac=(0.4, 0.8))
-    args = (inst.net, inst.drone, inst.wind, inst.calendar, inst.request)
+    args = (inst.world, inst.request)
     pruned = brute_force_optimal(*args, 5)
     plain = brute_force_optimal(*args, 5, prune=False)
     naive = brute_force_optimal_naive(*args, 5)
@@ -306,11 +389,11 @@ def test_exhaustive_matches_bruteforce(seed: int) -> None:
     for attempt in range(20):  # pragma: no branch
         inst = make_instance(30_000 + 1000 * attempt + seed, n_lo=5, n_hi=8, frac=(0.4, 0.8))
         src, dst = _idx(inst, inst.request.source), _idx(inst, inst.request.destination)
-        n_paths = len(simple_paths(inst.net, src, dst, flyable_segments(
-            inst.net, inst.drone, inst.wind, inst.request)))
+        n_paths = len(simple_paths(inst.world.network, src, dst, flyable_segments(
+            inst.world, inst.request)))
         if n_paths <= 150:
             break
-    args = (inst.net, inst.drone, inst.wind, inst.calendar, inst.request)
+    args = (inst.world, inst.request)
     k = n_paths + 5  # more than every simple path: the planner's tie rule cannot matter
     brute = brute_force_exhaustive(*args, k)
     plan = get_planner("exhaustive", k=k).plan(inst.ctx(), inst.request)
@@ -359,14 +442,14 @@ def _optimal_instance(seed: int) -> Instance:
 def test_optimal_full_matches_bruteforce(seed: int) -> None:
     planner = _optimal_planner("full")
     inst = _optimal_instance(seed)
-    args = (inst.net, inst.drone, inst.wind, inst.calendar, inst.request)
+    args = (inst.world, inst.request)
     plan = planner.plan(inst.ctx(), inst.request)
     assert_plan_resimulates(inst, plan)
     plan_legs = len(plan.flights) if plan.delivered else 0
     legs = max(MAX_LEGS, plan_legs)
     if plan.delivered:
         _, stops = plan_route_stops(inst, plan)
-        full = inst.drone.charging.full_soc
+        full = inst.world.drone.charging.full_soc
         assert all(s == pytest.approx(full) for s in stops.values()), (inst.describe(), stops)
     if legs > MAX_LEGS_CAP:
         # Too long to enumerate: it must still beat every walk of MAX_LEGS legs.
@@ -386,7 +469,7 @@ def test_optimal_full_matches_bruteforce(seed: int) -> None:
 def test_optimal_partial_never_loses_to_grid_bruteforce(seed: int) -> None:
     planner = _optimal_planner("partial")
     inst = _optimal_instance(seed)
-    args = (inst.net, inst.drone, inst.wind, inst.calendar, inst.request)
+    args = (inst.world, inst.request)
     plan = planner.plan(inst.ctx(), inst.request)
     assert_plan_resimulates(inst, plan)
     plan_legs = len(plan.flights) if plan.delivered else 0
@@ -427,30 +510,30 @@ def _detour_instance(seed: int) -> Instance:
     spoke = float(rng.uniform(200.0, 500.0))
     x = np.array([-arm, 0.0, 0.0, arm * float(rng.uniform(0.9, 1.1))])
     y = np.array([0.0, 0.0, spoke, 0.0])
-    net = Network.build(
-        name="detour", ids=["S", "A", "B", "D"], names=["S", "A", "B", "D"],
-        lon=LON0 + x / M_PER_DEG_LON, lat=LAT0 + y / M_PER_DEG_LAT,
-        altitude_m=np.full(4, 30.0), pads=np.array([1, 1, 1, 1]), los_range_m=10_000.0,
-        explicit_pairs=np.array([[0, 1], [1, 2], [1, 3]]),
-    )
-    drone = get_drone("m100")
-    wind = ConstantWind(float(rng.uniform(0.0, 3.0)), float(rng.uniform(0.0, 360.0)))
-    p = price_segments(drone, net.segments.geometric_length_m, net.segments.heading_rad,
-                       net.segments.climb_m, 0.0, *wind.at(0.0))
-    k = net.segment_index(0, 1)
-    # S -> A alone needs about 55 % of the usable battery.
-    net = net.scaled(0.55 * drone.usable_j / float(p.energy_j[k]))
+    lon, lat = LON0 + x / M_PER_DEG_LON, LAT0 + y / M_PER_DEG_LAT
+    net, mine = both_networks(network_file(["S", "A", "B", "D"], lon, lat, np.full(4, 30.0),
+                                           [1, 1, 1, 1], 10_000.0, [(0, 1), (1, 2), (1, 3)]))
+    drone, oracle_drone = both_drones("m100")
+    speed, from_deg = float(rng.uniform(0.0, 3.0)), float(rng.uniform(0.0, 360.0))
+    wind, oracle_wind = both_winds(None, [speed], [from_deg])
+    link = mine.link(0, 1)
+    assert link is not None
+    priced = price_leg(oracle_drone, link.length_m, link.heading_rad, link.climb_m, 0.0,
+                       speed, from_deg)
+    assert priced is not None
     release = float(rng.uniform(0.0, 1000.0))
-    calendar = MemoryPadCalendar.for_network(net.pads)
-    calendar.reserve(1, 0, release - 100.0, release + 20_000.0, owner="test")
-    request = Request(f"detour{seed}", "S", "D", release, 0.0)
-    return Instance(seed, net, drone, wind, calendar, request)
+    inst = make_world(net, mine, drone, oracle_drone, wind, oracle_wind,
+                      Request(f"detour{seed}", "S", "D", release, 0.0), seed)
+    # S -> A alone needs about 55 % of the usable battery.
+    inst = inst.scaled(0.55 * drone.usable_j / priced[1])
+    inst.reserve(1, 0, release - 100.0, release + 20_000.0)
+    return inst
 
 
 @pytest.mark.parametrize("seed", range(3))
 def test_optimal_takes_a_detour_that_revisits_a_node(seed: int) -> None:
     inst = _detour_instance(seed)
-    args = (inst.net, inst.drone, inst.wind, inst.calendar, inst.request)
+    args = (inst.world, inst.request)
     brute = brute_force_optimal(*args, 6)
     assert brute is not None
     assert brute.route == (0, 1, 2, 1, 3), (inst.describe(), brute)  # the oracle's own answer
@@ -469,20 +552,21 @@ def _line_instance(leg_fraction: float, pads_a: int = 2) -> Instance:
     """S - A - D on a line (no S - D segment), calm air, flat roofs; each leg needs
     ``leg_fraction`` of the nominal battery including one take-off and one landing."""
     x = np.array([-2000.0, 0.0, 2000.0])
-    net = Network.build(
-        name="line", ids=["S", "A", "D"], names=["S", "A", "D"],
-        lon=LON0 + x / M_PER_DEG_LON, lat=np.full(3, LAT0), altitude_m=np.full(3, 30.0),
-        pads=np.array([1, pads_a, 1]), los_range_m=10_000.0,
-        explicit_pairs=np.array([[0, 1], [1, 2]]),
-    )
-    drone = get_drone("m100")
-    p = price_segments(drone, net.segments.geometric_length_m, net.segments.heading_rad,
-                       net.segments.climb_m, 0.0, 0.0, 0.0)
-    cruise = leg_fraction * drone.capacity_j - drone.takeoff_j - drone.landing_j
-    net = net.scaled(cruise / float(p.energy_j[net.segment_index(0, 1)]))
-    calendar = MemoryPadCalendar.for_network(net.pads)
-    return Instance(0, net, drone, ConstantWind(0.0, 0.0), calendar,
-                    Request("line", "S", "D", 100.0, 0.0))
+    net, mine = both_networks(network_file(
+        ["S", "A", "D"], LON0 + x / M_PER_DEG_LON, np.full(3, LAT0), np.full(3, 30.0),
+        [1, pads_a, 1], 10_000.0, [(0, 1), (1, 2)]))
+    drone, oracle_drone = both_drones("m100")
+    link = mine.link(0, 1)
+    assert link is not None
+    priced = price_leg(oracle_drone, link.length_m, link.heading_rad, link.climb_m, 0.0, 0.0,
+                       0.0)
+    assert priced is not None
+    cruise = leg_fraction * oracle_drone.capacity_j - oracle_drone.takeoff_j - (
+        oracle_drone.landing_j)
+    wind, oracle_wind = both_winds(None, [0.0], [0.0])
+    inst = make_world(net, mine, drone, oracle_drone, wind, oracle_wind,
+                      Request("line", "S", "D", 100.0, 0.0))
+    return inst.scaled(cruise / priced[1])
 
 
 def _evaluate(inst: Instance, route: list[int], stops: dict[int, float]) -> Any:
@@ -494,11 +578,10 @@ def _evaluate(inst: Instance, route: list[int], stops: dict[int, float]) -> Any:
 @pytest.mark.parametrize(("below", "delivered"), [(0.0, True), (5e-10, True), (5e-9, False)])
 def test_evaluator_reserve_slack(below: float, delivered: bool) -> None:
     """Arriving at reserve - ``below``: within the 1e-9 slack it delivers, beyond it not."""
-    drone = get_drone("m100")
     # One stop at A, each leg burns exactly (1 - reserve + below) of the battery.
-    inst = _line_instance(1.0 - drone.reserve_fraction + below)
+    inst = _line_instance(1.0 - load_drone("m100").reserve_fraction + below)
     route, stops = [0, 1, 2], {1: 1.0}
-    mine = simulate(inst.net, inst.drone, inst.wind, inst.calendar, inst.request, route, stops)
+    mine = simulate(inst.world, inst.request, route, stops)
     plan = _evaluate(inst, route, stops)
     assert mine.delivered == delivered
     assert plan.delivered == delivered, plan.reason
@@ -511,34 +594,28 @@ def test_evaluator_exact_fit_gap_half_open() -> None:
     millisecond shorter is not, and the other pad wins if it frees earlier (or ties low)."""
     probe = _line_instance(0.4)
     route, stops = [0, 1, 2], {1: 1.0}
-    free = simulate(probe.net, probe.drone, probe.wind, probe.calendar, probe.request, route,
-                    stops)
+    free = simulate(probe.world, probe.request, route, stops)
     # Arrival at A and the charge it needs, from the oracle's first leg.
-    from oracle.bruteforce import Model
-
-    m = Model(probe.net, probe.drone, probe.wind, probe.calendar, probe.request)
+    m = Model(probe.world, probe.request)
     arrive, soc, _ = m.leg(m.seg_of[(0, 1)], probe.request.release_s, 1.0, True, True)
-    charge = probe.drone.charging.charge_time_s(soc, 1.0)
+    charge = probe.world.drone.charging.time_s(soc, 1.0)
     for shorten, other_free_at in ((0.0, None), (1e-3, None), (1e-3, 50.0), (0.0, 0.0)):
         inst = _line_instance(0.4)
-        cal = inst.calendar
         gap_start = arrive + 100.0
-        cal.reserve(1, 0, arrive - 500.0, gap_start, owner="t")
-        cal.reserve(1, 0, gap_start + charge - shorten, gap_start + charge + 3000.0, owner="t")
+        inst.reserve(1, 0, arrive - 500.0, gap_start)
+        inst.reserve(1, 0, gap_start + charge - shorten, gap_start + charge + 3000.0)
         if other_free_at is None:
-            cal.reserve(1, 1, arrive - 500.0, arrive + 10_000.0, owner="t")
+            inst.reserve(1, 1, arrive - 500.0, arrive + 10_000.0)
         else:
-            cal.reserve(1, 1, arrive - 500.0, gap_start + other_free_at, owner="t")
-        mine = simulate(inst.net, inst.drone, inst.wind, cal, inst.request, route, stops)
+            inst.reserve(1, 1, arrive - 500.0, gap_start + other_free_at)
+        mine = simulate(inst.world, inst.request, route, stops)
         plan = _evaluate(inst, route, stops)
         assert plan.delivered, plan.reason
         assert plan.delivery_time_s == pytest.approx(mine.arrival_s - inst.request.release_s,
                                                       rel=1e-12, abs=1e-9), (shorten,
                                                                               other_free_at)
         (stop,) = plan.stops
-        from oracle.bruteforce import earliest_pad_start
-
-        start, pad = earliest_pad_start(cal, 1, arrive, charge)
+        start, pad = inst.world.pads.earliest_start(1, arrive, charge)
         assert stop.pad == pad, (shorten, other_free_at, stop)
         assert stop.depart_s - stop.charge_s == pytest.approx(start, abs=1e-9)
         if (shorten, other_free_at) == (0.0, None):
@@ -552,19 +629,18 @@ def test_evaluator_zero_charge_stop_does_not_wait() -> None:
     """A stop whose target is below the arrival SoC charges nothing: it lands and takes off
     (paying both) without waiting for the busy pads."""
     inst = _line_instance(0.3)
-    inst.calendar.reserve(1, 0, 0.0, 50_000.0, owner="t")
-    inst.calendar.reserve(1, 1, 0.0, 50_000.0, owner="t")
+    inst.reserve(1, 0, 0.0, 50_000.0)
+    inst.reserve(1, 1, 0.0, 50_000.0)
     route = [0, 1, 2]
-    through = simulate(inst.net, inst.drone, inst.wind, inst.calendar, inst.request, route, {})
-    mine = simulate(inst.net, inst.drone, inst.wind, inst.calendar, inst.request, route,
-                    {1: 0.0})
+    through = simulate(inst.world, inst.request, route, {})
+    mine = simulate(inst.world, inst.request, route, {1: 0.0})
     plan = _evaluate(inst, route, {1: 0.0})
     assert plan.delivered, plan.reason
     assert mine.arrival_s == pytest.approx(through.arrival_s)
     assert plan.delivery_time_s == pytest.approx(mine.arrival_s - inst.request.release_s)
     assert plan.energy_j == pytest.approx(mine.energy_j, rel=1e-12)
-    assert mine.energy_j == pytest.approx(through.energy_j + inst.drone.takeoff_j
-                                          + inst.drone.landing_j, rel=1e-12)
+    assert mine.energy_j == pytest.approx(through.energy_j + inst.world.drone.takeoff_j
+                                          + inst.world.drone.landing_j, rel=1e-12)
 
 
 # ---------------------------------------------- every planner's plans re-simulate

@@ -17,9 +17,9 @@ independently (``tests/test_oracle_physics.py``).
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 from collections import deque
+from typing import Any
 
 import numpy as np
 import pytest
@@ -31,22 +31,28 @@ from oracle.bruteforce import (
     simple_paths,
     simulate,
 )
-from oracle.physics import price_leg
+from oracle.network import Network as OracleNetwork
+from oracle.physics import GRAVITY, price_leg
 from test_oracle_crosscheck import (
+    LAT0,
+    LON0,
+    M_PER_DEG_LAT,
+    M_PER_DEG_LON,
     Instance,
     _random_network,
     assert_plan_resimulates,
+    both_drones,
+    both_networks,
+    both_winds,
+    make_world,
+    network_file,
     plan_route_stops,
     random_walk_and_stops,
 )
 
 from skyroute.errors import ValidationError
-from skyroute.model.charging import ExponentialCharging
-from skyroute.model.drones import get_drone
 from skyroute.model.evaluate import evaluate
-from skyroute.model.pads import MemoryPadCalendar
 from skyroute.model.request import Request
-from skyroute.model.wind import ConstantWind
 from skyroute.planners import get_planner
 
 FAMILIES = ("m200v2", "exponential", "airspeed", "busy")
@@ -54,11 +60,11 @@ PER_FAMILY = 4
 MAX_LEGS = 7
 
 
-def _hops(net, src: int) -> list[int]:
-    out: list[list[int]] = [[] for _ in range(net.n_stations)]
-    for u, v in zip(net.segments.src.tolist(), net.segments.dst.tolist(), strict=True):
-        out[u].append(v)
-    hops = [10**9] * net.n_stations
+def _hops(net: OracleNetwork, src: int) -> list[int]:
+    out: list[list[int]] = [[] for _ in range(net.n)]
+    for lk in net.links():
+        out[lk.u].append(lk.v)
+    hops = [10**9] * net.n
     hops[src] = 0
     queue = deque([src])
     while queue:
@@ -70,24 +76,17 @@ def _hops(net, src: int) -> list[int]:
     return hops
 
 
-def _grid_network(rng: np.random.Generator):
+def _grid_network(rng: np.random.Generator) -> tuple[Any, OracleNetwork]:
     """Eight stations on a jittered 4 x 2 grid: segments to the neighbours and the diagonals
     only (0.9-1.6 grid steps long); the two ends are three legs apart."""
-    from test_oracle_crosscheck import LAT0, LON0, M_PER_DEG_LAT, M_PER_DEG_LON, _projection
-
-    from skyroute.model.network import Network
-
     step = 1000.0
     cells = [(i, j) for i in range(4) for j in range(2)]
     n = len(cells)
     x = np.array([i * step for i, _ in cells]) + rng.uniform(-50.0, 50.0, n)
     y = np.array([j * step for _, j in cells]) + rng.uniform(-50.0, 50.0, n)
-    return Network.build(
-        name="grid", ids=[f"S{i}" for i in range(n)], names=[f"S{i}" for i in range(n)],
-        lon=LON0 + x / M_PER_DEG_LON, lat=LAT0 + y / M_PER_DEG_LAT,
-        altitude_m=rng.uniform(15.0, 40.0, n).round(1), pads=rng.integers(1, 3, n),
-        los_range_m=1.6 * step, projection=_projection(),
-    )
+    return both_networks(network_file(
+        [f"S{i}" for i in range(n)], LON0 + x / M_PER_DEG_LON, LAT0 + y / M_PER_DEG_LAT,
+        rng.uniform(15.0, 40.0, n).round(1), rng.integers(1, 3, n), 1.6 * step))
 
 
 @functools.cache
@@ -95,49 +94,52 @@ def family_instance(family: str, seed: int) -> Instance:
     """A seeded instance of one family; odd seeds are *long* (two or more stops)."""
     rng = np.random.default_rng([FAMILIES.index(family), seed])
     long = seed % 2 == 1
-    drone = get_drone("m200v2" if family in ("m200v2", "busy") else "m100")
+    name = "m200v2" if family in ("m200v2", "busy") else "m100"
+    expo = air = None
     if family == "exponential":
-        drone = dataclasses.replace(drone, charging=ExponentialCharging(
-            tau_s=float(rng.uniform(600.0, 1500.0)), full_soc=float(rng.uniform(0.9, 0.99))))
+        expo = (float(rng.uniform(600.0, 1500.0)), float(rng.uniform(0.9, 0.99)))
     if family == "airspeed":
-        drone = drone.with_speed("air", float(rng.uniform(7.0, 12.0)))
+        air = float(rng.uniform(7.0, 12.0))
+    drone, oracle_drone = both_drones(name, air_speed=air, exponential=expo)
     payload = float(rng.choice([0.0, drone.max_payload_kg / 2, drone.max_payload_kg]))
     top = 6.0 if family == "airspeed" else 8.0
     # long instances need every segment to cost about the same: gentler winds
     for attempt in range(400):  # pragma: no branch
         # calmer after failed attempts: a long instance needs segments of similar cost
         speed = float(rng.uniform(0.0, (top / 3 if long else top) / (1 + attempt // 20)))
-        wind = ConstantWind(speed, float(rng.uniform(0.0, 360.0)))
+        from_deg = float(rng.uniform(0.0, 360.0))
         try:
-            net = _grid_network(rng) if long else _random_network(rng, 6, 9)
+            net, mine = _grid_network(rng) if long else _random_network(rng, 6, 9)
         except ValidationError:  # two random stations closer than the minimum spacing
             continue
-        seg = net.segments
-        cruise = [price_leg(drone, float(length), float(h), 0.0, payload, speed, wind.from_deg)
-                  for length, h in zip(seg.geometric_length_m, seg.heading_rad, strict=True)]
+        links = mine.links()
+        cruise = [price_leg(oracle_drone, lk.length_m, lk.heading_rad, 0.0, payload, speed,
+                            from_deg) for lk in links]
         finite = [c[1] for c in cruise if c is not None]
         if not finite:
             continue
         if long:
             # every segment's cruise above half the usable battery; the longest still
             # flyable from full with its climb, take-off and landing
-            climb_j = (drone.empty_mass_kg + payload) * 9.81 * float(np.max(seg.climb_m)) / (
-                drone.climb_efficiency)
-            lo = 0.5 * drone.usable_j / min(finite) * 1.02
-            hi = (drone.usable_j - drone.takeoff_j - drone.landing_j - climb_j) / max(finite)
+            climb_j = (oracle_drone.empty_mass_kg + payload) * GRAVITY * max(
+                lk.climb_m for lk in links) / oracle_drone.climb_efficiency
+            usable = oracle_drone.usable_j
+            lo = 0.5 * usable / min(finite) * 1.02
+            hi = (usable - oracle_drone.takeoff_j - oracle_drone.landing_j - climb_j) / max(
+                finite)
             if lo >= hi * 0.98:
                 continue
             scale = float(rng.uniform(lo, hi * 0.98))
         else:
-            target = float(rng.uniform(0.3, 0.7)) * drone.usable_j
+            target = float(rng.uniform(0.3, 0.7)) * oracle_drone.usable_j
             scale = max(target / float(np.median(finite)), 0.05)
-        net = net.scaled(scale * net.distance_scale)
+        mine = mine.scaled(scale)
         candidates = []
-        for src in range(net.n_stations):
-            hops = _hops(net, src)
-            for dst in range(net.n_stations):
+        for src in range(mine.n):
+            hops = _hops(mine, src)
+            for dst in range(mine.n):
                 far = hops[dst] >= 3 if long else hops[dst] >= 2
-                if dst != src and net.pads[dst] >= 1 and far and hops[dst] < 10**9:
+                if dst != src and mine.pads[dst] >= 1 and far and hops[dst] < 10**9:
                     candidates.append((src, dst))
         if candidates:
             break
@@ -145,20 +147,22 @@ def family_instance(family: str, seed: int) -> Instance:
         raise AssertionError(f"no {family} instance for seed {seed}")
     src, dst = candidates[int(rng.integers(len(candidates)))]
     release = float(rng.uniform(0.0, 3600.0))
-    calendar = MemoryPadCalendar.for_network(net.pads)
+    wind, oracle_wind = both_winds(None, [speed], [from_deg])
+    request = Request(f"{family}{seed}", mine.ids[src], mine.ids[dst], release, payload)
+    inst = make_world(net.scaled(scale), mine, drone, oracle_drone, wind, oracle_wind,
+                      request, seed)
     busy = 0.95 if family == "busy" else 0.5
-    for station in range(net.n_stations):
-        for pad in range(int(net.pads[station])):
+    for station in range(mine.n):
+        for pad in range(mine.pads[station]):
             if rng.random() > busy:
                 continue
             t = release + float(rng.uniform(-1500.0, 1500.0))
             while t < release + 20_000.0:
                 length = float(rng.uniform(300.0, 4000.0 if family == "busy" else 2500.0))
-                calendar.reserve(station, pad, t, t + length, owner="test")
+                inst.reserve(station, pad, t, t + length)
                 gap = 60.0 if family == "busy" else float(rng.exponential(600.0))
                 t += length + float(rng.choice([0.0, gap]))
-    request = Request(f"{family}{seed}", net.ids[src], net.ids[dst], release, payload)
-    return Instance(seed, net, drone, wind, calendar, request)
+    return inst
 
 
 CASES = [(f, s) for f in FAMILIES for s in range(PER_FAMILY)]
@@ -166,11 +170,12 @@ CASES = [(f, s) for f in FAMILIES for s in range(PER_FAMILY)]
 
 def _needs_two_stops(inst: Instance) -> bool:
     """Structural proof that every delivered plan stops at least twice."""
-    m = Model(inst.net, inst.drone, inst.wind, None, inst.request)
-    _, energy = m.prices(inst.wind.speed_mps, inst.wind.from_deg)
+    m = Model(inst.world, inst.request)
+    (state,) = inst.world.wind.states()
+    _, energy = m.prices(*state)
     two_legs = 2 * min(energy)
-    far = _hops(inst.net, m.src)[m.dst] >= 3
-    return far and two_legs > inst.drone.usable_j
+    far = _hops(inst.world.network, m.src)[m.dst] >= 3
+    return far and two_legs > inst.world.drone.usable_j
 
 
 def test_at_least_half_of_each_family_needs_two_stops() -> None:
@@ -186,8 +191,7 @@ def test_evaluator_matches_oracle_on_families(family: str, seed: int) -> None:
     ctx = inst.ctx()
     for _ in range(3):
         walk, stops = random_walk_and_stops(inst, rng)
-        mine = simulate(inst.net, inst.drone, inst.wind, inst.calendar, inst.request, walk,
-                        stops)
+        mine = simulate(inst.world, inst.request, walk, stops)
         plan = evaluate(ctx, inst.request, walk, stops, planner="x")
         where = (inst.describe(), walk, stops, mine, plan.reason)
         assert plan.delivered == mine.delivered, where
@@ -199,7 +203,7 @@ def test_evaluator_matches_oracle_on_families(family: str, seed: int) -> None:
 @pytest.mark.parametrize(("family", "seed"), CASES)
 def test_optimal_matches_bruteforce_on_families(family: str, seed: int) -> None:
     inst = family_instance(family, seed)
-    args = (inst.net, inst.drone, inst.wind, inst.calendar, inst.request)
+    args = (inst.world, inst.request)
     plan = get_planner("optimal").plan(inst.ctx(), inst.request)
     assert_plan_resimulates(inst, plan)
     legs = max(MAX_LEGS, len(plan.flights) if plan.delivered else 0)
@@ -216,12 +220,12 @@ def test_optimal_matches_bruteforce_on_families(family: str, seed: int) -> None:
 @pytest.mark.parametrize(("family", "seed"), CASES)
 def test_exhaustive_matches_bruteforce_on_families(family: str, seed: int) -> None:
     inst = family_instance(family, seed)
-    src, dst = inst.net.index(inst.request.source), inst.net.index(inst.request.destination)
-    n_paths = len(simple_paths(inst.net, src, dst, flyable_segments(
-        inst.net, inst.drone, inst.wind, inst.request)))
+    net = inst.world.network
+    src, dst = net.index(inst.request.source), net.index(inst.request.destination)
+    n_paths = len(simple_paths(net, src, dst, flyable_segments(inst.world, inst.request)))
     if n_paths > 300:
         pytest.skip(f"{n_paths} simple paths: too many to enumerate")
-    args = (inst.net, inst.drone, inst.wind, inst.calendar, inst.request)
+    args = (inst.world, inst.request)
     brute = brute_force_exhaustive(*args, n_paths + 5)
     plan = get_planner("exhaustive", k=n_paths + 5).plan(inst.ctx(), inst.request)
     where = (inst.describe(), n_paths, brute, plan.route, plan.reason)

@@ -17,11 +17,11 @@ from conftest import line_network
 from oracle.bruteforce import (
     Model,
     brute_force_exhaustive,
-    earliest_pad_start,
     flyable_segments,
     simple_paths,
     simulate,
 )
+from oracle.world import world_from_parts
 from scipy.sparse.csgraph import dijkstra
 
 from skyroute.model.drones import get_drone
@@ -73,7 +73,8 @@ def _first_hop_scores(net: Network, drone: Any, wind: Any, cal: Any,
 
     None when LOS has no choice to make (the shortest path by length flies without a stop).
     """
-    m = Model(net, drone, wind, cal, req)
+    world = world_from_parts(net, drone, wind, cal)
+    m = Model(world, req)
     src, dst = m.src, m.dst
     _, pred = dijkstra(net.matrix(net.length_m).T, directed=True, indices=dst,
                        return_predecessors=True)
@@ -81,7 +82,7 @@ def _first_hop_scores(net: Network, drone: Any, wind: Any, cal: Any,
         path = [src]
         while path[-1] != dst:
             path.append(int(pred[path[-1]]))
-        if simulate(net, drone, wind, cal, req, path, {}).delivered:
+        if simulate(world, req, path, {}).delivered:
             return None
     out: dict[int, dict[str, float]] = {}
     t0 = float(req.release_s)
@@ -97,8 +98,8 @@ def _first_hop_scores(net: Network, drone: Any, wind: Any, cal: Any,
         if v == dst:
             out[v] = {"tt": tt, "rt": 0.0, "wt": 0.0, "ett": 0.0}
             continue
-        charge = drone.charging.charge_time_s(soc, drone.charging.full_soc)
-        start, _ = earliest_pad_start(cal, v, arrive, charge)
+        charge = world.drone.charging.time_s(soc, world.drone.charging.full_soc)
+        start, _ = world.pads.earliest_start(v, arrive, charge)
         if not math.isfinite(start):
             continue
         ett = math.hypot(net.x[dst] - net.x[v], net.y[dst] - net.y[v]) * net.distance_scale
@@ -142,8 +143,11 @@ def _path_length(net: Network, path: list[int] | tuple[int, ...]) -> float:
 def test_k_shortest_paths_are_the_first_k_simple_paths(seed: int) -> None:
     net, drone, wind, _, req = _instance(500 + seed)
     src, dst = net.index(req.source), net.index(req.destination)
-    ok = flyable_segments(net, drone, wind, req)
-    ref = simple_paths(net, src, dst, ok)
+    world = world_from_parts(net, drone, wind, None)
+    ok = flyable_segments(world, req)  # in the oracle's segment order: by origin, then target
+    assert [(lk.u, lk.v) for lk in world.network.links()] == list(
+        zip(net.segments.src.tolist(), net.segments.dst.tolist(), strict=True))
+    ref = simple_paths(world.network, src, dst, ok)
     w = np.where(ok, net.length_m, np.inf)
     ctx = Context(net, drone, wind)
     for k in (1, 2, 3, 7, len(ref) + 3):
@@ -158,7 +162,7 @@ def test_exhaustive_examines_exactly_k_paths() -> None:
     decisive = 0
     for seed in range(200):
         net, drone, wind, cal, req = _instance(900 + seed, scale=(1.0, 3.0))
-        args = (net, drone, wind, cal, req)
+        args = (world_from_parts(net, drone, wind, cal), req)
         for k in (1, 2, 3):
             brute = brute_force_exhaustive(*args, k)
             more = brute_force_exhaustive(*args, k + 1)

@@ -1,10 +1,10 @@
 """A readable simulator and brute-force enumerators, written from docs/model.md alone.
 
-Nothing here uses ``skyroute.model.evaluate`` or ``skyroute.planners``; only the shared low-level
-pieces (network arrays, the drone's parameters, charging and wind models, and the raw busy
-intervals of the pad calendar). Segments of Liu-model drones are priced with the equations of
-``oracle/physics.py`` (written out in scalar math, not the library's pricing); other energy
-models with their own :func:`skyroute.model.pricing.price_segments`.
+Nothing here uses skyroute: the world (network geometry from the network file, drone from
+``drones.toml``, wind rows, pad reservations) is the oracle's own (:mod:`oracle.world`), the
+pricing is :mod:`oracle.physics`, the charging :mod:`oracle.charging`, the pad rule
+:mod:`oracle.pads`. A request is read by its plain fields (``source``, ``destination``,
+``release_s``, ``payload_kg``).
 
 Semantics implemented (docs/model.md):
 
@@ -15,7 +15,7 @@ Semantics implemented (docs/model.md):
 * on arrival at every node SoC must be >= ``reserve_fraction`` - 1e-9 (``battery depletion``);
 * a stop lands, waits for the earliest start ``t' >= arrival`` at which some pad is free over
   ``[t', t' + c)`` (half-open busy intervals, ties to the lowest pad) and charges for
-  ``c = charge_time_s(soc, min(max(target, soc), full_soc))``; waiting is landed and free;
+  ``c = charge_time(soc, min(max(target, soc), full_soc))``; waiting is landed and free;
   a stop at a station without pads is impossible (``no pad``);
 * energy = sum of the legs' energies; delivery time = arrival at the destination - release.
 """
@@ -30,10 +30,9 @@ from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal, NamedTuple
 
-from oracle.physics import liu_coefficients, price_leg
-from skyroute.model.charging import ExponentialCharging, LinearCharging
-from skyroute.model.pricing import price_segments
-from skyroute.model.wind import ConstantWind, WindSeries
+from oracle.network import Network
+from oracle.physics import price_leg
+from oracle.world import World
 
 RESERVE_SLACK = 1e-9
 """Rounding slack of the reserve check (docs/model.md)."""
@@ -70,101 +69,48 @@ class BruteResult:
         return len(self.route) - 1
 
 
-def earliest_pad_start(calendar: Any, station: int, t_s: float,
-                       charge_s: float) -> tuple[float, int]:
-    """Earliest ``t' >= t_s`` at which some pad is free over ``[t', t' + charge_s)``.
-
-    Written independently of :mod:`skyroute.model.pads`: the earliest feasible start on one pad is
-    either ``t_s`` itself or the end of one of its reservations (moving a feasible start
-    earlier keeps it feasible until it hits ``t_s`` or a reservation's end), so every such
-    candidate is tried in increasing order against every interval. Ties go to the lowest pad.
-    Returns ``(inf, -1)`` for a station without pads.
-    """
-    best, best_pad = math.inf, -1
-    for pad in range(calendar.pad_count(station)):
-        starts, ends = calendar.busy(station, pad)
-        intervals = list(zip(starts, ends, strict=True))
-        candidates = [t_s, *sorted(e for e in ends if e > t_s)]
-        for cand in candidates:
-            if all(not (s < cand + charge_s and e > cand) for s, e in intervals):
-                break
-        else:  # pragma: no cover - the last end always fits
-            raise AssertionError("no start found")
-        if cand < best:
-            best, best_pad = cand, pad
-    return best, best_pad
-
-
-def _wind_states(wind: Any) -> list[tuple[float, float]] | None:
-    """Every (speed, from_deg) the wind can take, or None if unknown."""
-    if isinstance(wind, ConstantWind):
-        return [(wind.speed_mps, wind.from_deg)]
-    if isinstance(wind, WindSeries):
-        return list(zip(wind.speeds_mps, wind.from_degs, strict=True))
-    return None
-
-
-def _charge_rate_s(charging: Any) -> float:
-    """A constant r with ``charge_time(a, b) >= r (b - a)``, 0 if unknown (for lower bounds)."""
-    if isinstance(charging, LinearCharging):
-        return charging.full_charge_s
-    if isinstance(charging, ExponentialCharging):
-        # -tau ln((1-b)/(1-a)) = tau * integral_a^b ds/(1-s) >= tau (b - a)
-        return charging.tau_s
-    return 0.0
-
-
 class Model:
-    """The model of docs/model.md for one (network, drone, wind, calendar, request)."""
+    """The model of docs/model.md for one world and request."""
 
-    def __init__(self, net: Any, drone: Any, wind: Any, calendar: Any, request: Any) -> None:
-        self.net = net
-        self.drone = drone
-        self.wind = wind
-        self.calendar = calendar
+    def __init__(self, world: World, request: Any) -> None:
+        self.world = world
+        self.net = net = world.network
+        self.drone = world.drone
         self.request = request
         self.payload = float(request.payload_kg)
         self.src = net.index(request.source)
         self.dst = net.index(request.destination)
-        self.cap = drone.capacity_j
-        self.reserve = drone.reserve_fraction
-        self.full = drone.charging.full_soc
-        self.seg_src = [int(s) for s in net.segments.src]
-        self.seg_dst = [int(d) for d in net.segments.dst]
-        self.seg_of = {(u, v): k for k, (u, v) in enumerate(zip(self.seg_src, self.seg_dst,
-                                                              strict=True))}
-        self.out: list[list[int]] = [[] for _ in range(net.n_stations)]
+        self.cap = self.drone.capacity_j
+        self.reserve = self.drone.reserve_fraction
+        self.full = self.drone.charging.full_soc
+        self.links = net.links()
+        self.seg_src = [lk.u for lk in self.links]
+        self.seg_dst = [lk.v for lk in self.links]
+        self.seg_of = {(lk.u, lk.v): k for k, lk in enumerate(self.links)}
+        self.out: list[list[int]] = [[] for _ in range(net.n)]
         for k, u in enumerate(self.seg_src):
             self.out[u].append(k)
-        self.pads = [int(p) for p in net.pads]
+        self.pads = list(net.pads)
         self._cache: dict[tuple[float, float], tuple[list[float], list[float]]] = {}
 
     # ------------------------------------------------------------------ physics
     def prices(self, speed: float, from_deg: float) -> tuple[list[float], list[float]]:
-        """(time_s, energy_j) of every segment under one wind (cruise + climb energy)."""
+        """(time_s, energy_j) of every segment under one wind (cruise + climb energy);
+        ``inf`` where the wind forbids a segment."""
         key = (float(speed), float(from_deg))
         if key not in self._cache:
-            seg = self.net.segments
-            if liu_coefficients(self.drone) is None:
-                # another energy model: its own pricing (checked in its own tests)
-                p = price_segments(self.drone, self.net.length_m, seg.heading_rad, seg.climb_m,
-                                   self.payload, key[0], key[1])
-                self._cache[key] = ([float(x) for x in p.time_s], [float(x) for x in p.energy_j])
-            else:
-                # the Liu model: the equations as physics.py writes them out, segment by segment
-                times, energies = [], []
-                for length, heading, climb in zip(self.net.length_m, seg.heading_rad,
-                                                  seg.climb_m, strict=True):
-                    priced = price_leg(self.drone, float(length), float(heading), float(climb),
-                                       self.payload, key[0], key[1])
-                    times.append(math.inf if priced is None else priced[0])
-                    energies.append(math.inf if priced is None else priced[1])
-                self._cache[key] = (times, energies)
+            times, energies = [], []
+            for lk in self.links:
+                priced = price_leg(self.drone, self.net.flown_m(lk), lk.heading_rad,
+                                   lk.climb_m, self.payload, key[0], key[1])
+                times.append(math.inf if priced is None else priced[0])
+                energies.append(math.inf if priced is None else priced[1])
+            self._cache[key] = (times, energies)
         return self._cache[key]
 
     def prices_at(self, t_s: float) -> tuple[list[float], list[float]]:
         """Segment prices with the wind in force at ``t_s``."""
-        speed, from_deg = self.wind.at(t_s)
+        speed, from_deg = self.world.wind.at(t_s)
         return self.prices(speed, from_deg)
 
     def leg(self, k: int, t_s: float, soc: float, landed: bool,
@@ -190,27 +136,22 @@ class Model:
         if self.pads[v] < 1:
             return "no pad"
         soc_to = min(max(target, soc), self.full)
-        charge_s = self.drone.charging.charge_time_s(soc, soc_to)
+        charge_s = self.drone.charging.time_s(soc, soc_to)
         if charge_s <= 0.0:
             # Nothing to charge: no pad is taken, the drone lands and takes off again.
             return arrive_s, soc
-        start, _pad = earliest_pad_start(self.calendar, v, arrive_s, charge_s)
+        start, _pad = self.world.pads.earliest_start(v, arrive_s, charge_s)
         return start + charge_s, max(soc, soc_to)
 
     # ------------------------------------------------------------ lower bounds
     def lower_bounds(self) -> tuple[list[int], list[float], list[float]]:
         """Per station: fewest legs, least flight time and least cruise energy to the
-        destination (over every wind state; time/energy 0 when the states are unknown)."""
-        n = self.net.n_stations
-        states = _wind_states(self.wind)
+        destination (over every wind state)."""
+        n = self.net.n
         m = len(self.seg_src)
-        if states is None:
-            min_t = [0.0] * m
-            min_e = [0.0] * m
-        else:
-            priced = [self.prices(s, d) for s, d in states]
-            min_t = [min(p[0][k] for p in priced) for k in range(m)]
-            min_e = [min(p[1][k] for p in priced) for k in range(m)]
+        priced = [self.prices(s, d) for s, d in self.world.wind.states()]
+        min_t = [min(p[0][k] for p in priced) for k in range(m)]
+        min_e = [min(p[1][k] for p in priced) for k in range(m)]
         into: list[list[int]] = [[] for _ in range(n)]
         for k, v in enumerate(self.seg_dst):
             into[v].append(k)
@@ -244,12 +185,12 @@ class Model:
         return hops, dijkstra(min_t), dijkstra(min_e)
 
 
-def simulate(net: Any, drone: Any, wind: Any, calendar: Any, request: Any,
-             route: Sequence[int], stops: Mapping[int, float] | None) -> Outcome:
+def simulate(world: World, request: Any, route: Sequence[int],
+             stops: Mapping[int, float] | None) -> Outcome:
     """Fly ``route`` (station indices; repeats allowed) stopping at the positions in ``stops``
     (route position -> target SoC). Returns ``(delivered, arrival_s, energy_j, reason)``;
     arrival and energy are ``inf`` when not delivered."""
-    return _simulate(Model(net, drone, wind, calendar, request), route, stops or {})
+    return _simulate(Model(world, request), route, stops or {})
 
 
 def _fail(reason: str) -> Outcome:
@@ -303,9 +244,9 @@ def _targets(soc: float, full: float, charging: str, step: float, stride: int) -
     return out
 
 
-def brute_force_optimal(net: Any, drone: Any, wind: Any, calendar: Any, request: Any,
-                        max_legs: int, charging: Literal["full", "partial"] = "full",
-                        grid: float = 0.01, prune: bool = True,
+def brute_force_optimal(world: World, request: Any, max_legs: int,
+                        charging: Literal["full", "partial"] = "full", grid: float = 0.01,
+                        prune: bool = True,
                         incumbent: BruteResult | None = None,
                         max_nodes: int | None = None, better_than_s: float | None = None,
                         _stride: int = 1) -> BruteResult | None:
@@ -336,10 +277,10 @@ def brute_force_optimal(net: Any, drone: Any, wind: Any, calendar: Any, request:
     to the grid" is checked: with ``better_than_s`` = the planner's arrival - tolerance,
     None proves it.)
     """
-    m = Model(net, drone, wind, calendar, request)
+    m = Model(world, request)
     hops, tdist, edist = m.lower_bounds()
-    rate = _charge_rate_s(drone.charging)
-    takeoff, landing = drone.takeoff_j, drone.landing_j
+    rate = world.drone.charging.seconds_per_soc_bound()
+    takeoff, landing = world.drone.takeoff_j, world.drone.landing_j
     best: list[Any] = [math.inf, None]
     if incumbent is not None:
         best = [incumbent.arrival_s,
@@ -420,7 +361,7 @@ def brute_force_optimal(net: Any, drone: Any, wind: Any, calendar: Any, request:
     if charging == "partial" and _stride == 1 and prune and better_than_s is None:
         # Warm start: the optimum over every fifth grid target is a plan of the fine grid's
         # set (same targets ``soc + j * grid``), so it is a valid incumbent.
-        coarse = brute_force_optimal(net, drone, wind, calendar, request, max_legs, charging,
+        coarse = brute_force_optimal(world, request, max_legs, charging,
                                      grid, prune, incumbent, max_nodes, _stride=5)
         if coarse is not None and coarse.arrival_s < best[0]:
             best = [coarse.arrival_s, (coarse.route, dict(coarse.stops), coarse.energy_j)]
@@ -445,14 +386,13 @@ class SearchBudgetExceeded(RuntimeError):
     """The search hit ``max_nodes`` before finding any plan: nothing is proven."""
 
 
-def all_walks(net: Any, source: int, destination: int, max_legs: int) -> Iterator[tuple[int, ...]]:
+def all_walks(net: Network, source: int, destination: int,
+              max_legs: int) -> Iterator[tuple[int, ...]]:
     """Every walk source -> destination of at most ``max_legs`` legs that ends at its first
     arrival at the destination (plain DFS, no pruning)."""
-    src = [int(s) for s in net.segments.src]
-    dst = [int(d) for d in net.segments.dst]
-    out: list[list[int]] = [[] for _ in range(net.n_stations)]
-    for u, v in zip(src, dst, strict=True):
-        out[u].append(v)
+    out: list[list[int]] = [[] for _ in range(net.n)]
+    for lk in net.links():
+        out[lk.u].append(lk.v)
 
     def rec(walk: list[int]) -> Iterator[tuple[int, ...]]:
         if len(walk) - 1 >= max_legs:
@@ -468,13 +408,12 @@ def all_walks(net: Any, source: int, destination: int, max_legs: int) -> Iterato
     yield from rec([source])
 
 
-def brute_force_optimal_naive(net: Any, drone: Any, wind: Any, calendar: Any, request: Any,
-                              max_legs: int) -> BruteResult | None:
+def brute_force_optimal_naive(world: World, request: Any, max_legs: int) -> BruteResult | None:
     """Charge-to-full optimum by listing every walk and every stop subset and calling
     :func:`simulate` on each (no pruning at all; for checking the enumerator on tiny cases)."""
-    m = Model(net, drone, wind, calendar, request)
+    m = Model(world, request)
     best: BruteResult | None = None
-    for walk in all_walks(net, m.src, m.dst, max_legs):
+    for walk in all_walks(world.network, m.src, m.dst, max_legs):
         inner = range(1, len(walk) - 1)
         for mask in itertools.product((False, True), repeat=len(inner)):
             stops = {p: m.full for p, s in zip(inner, mask, strict=True) if s}
@@ -486,25 +425,26 @@ def brute_force_optimal_naive(net: Any, drone: Any, wind: Any, calendar: Any, re
 
 
 # ----------------------------------------------------------- exhaustive (paths)
-def flyable_segments(net: Any, drone: Any, wind: Any, request: Any,
-                     t_s: float | None = None) -> list[bool]:
-    """Segments whose energy with one take-off and one landing fits the usable battery
-    (priced with the wind at ``t_s``, default the release time)."""
-    m = Model(net, drone, wind, None, request)
+def flyable_segments(world: World, request: Any, t_s: float | None = None) -> list[bool]:
+    """Segments (in ``network.links()`` order) whose energy with one take-off and one landing
+    fits the usable battery (priced with the wind at ``t_s``, default the release time)."""
+    drone = world.drone
+    m = Model(world, request)
     _time, energy = m.prices_at(float(request.release_s) if t_s is None else t_s)
     usable = drone.capacity_j * (1.0 - drone.reserve_fraction)
     return [math.isfinite(e) and e + drone.takeoff_j + drone.landing_j <= usable for e in energy]
 
 
-def simple_paths(net: Any, source: int, destination: int,
+def simple_paths(net: Network, source: int, destination: int,
                  allowed: Sequence[bool] | None = None) -> list[tuple[int, ...]]:
-    """All simple paths source -> destination over the allowed segments, sorted by flown
-    length, ties by the station sequence."""
-    length = [float(x) for x in net.length_m]
-    out: list[list[tuple[int, int]]] = [[] for _ in range(net.n_stations)]
-    for k, (u, v) in enumerate(zip(net.segments.src, net.segments.dst, strict=True)):
+    """All simple paths source -> destination over the allowed segments (in
+    ``network.links()`` order), sorted by flown length, ties by the station sequence."""
+    links = net.links()
+    length = [net.flown_m(lk) for lk in links]
+    out: list[list[tuple[int, int]]] = [[] for _ in range(net.n)]
+    for k, lk in enumerate(links):
         if allowed is None or allowed[k]:
-            out[int(u)].append((int(v), k))
+            out[lk.u].append((lk.v, k))
     found: list[tuple[float, tuple[int, ...]]] = []
 
     def rec(path: list[int], seen: set[int], total: float) -> None:
@@ -525,12 +465,11 @@ def simple_paths(net: Any, source: int, destination: int,
     return [p for _, p in found]
 
 
-def brute_force_exhaustive(net: Any, drone: Any, wind: Any, calendar: Any, request: Any,
-                           k: int) -> BruteResult | None:
+def brute_force_exhaustive(world: World, request: Any, k: int) -> BruteResult | None:
     """Minimum arrival over the first ``k`` simple paths by length on the flyable segments,
     each with every subset of its intermediate nodes as charge-to-full stops."""
-    m = Model(net, drone, wind, calendar, request)
-    paths = simple_paths(net, m.src, m.dst, flyable_segments(net, drone, wind, request))[:k]
+    m = Model(world, request)
+    paths = simple_paths(world.network, m.src, m.dst, flyable_segments(world, request))[:k]
     best: BruteResult | None = None
     for path in paths:
         inner = range(1, len(path) - 1)

@@ -1,28 +1,28 @@
 """The oracle's own segment pricing, written out from SPEC section 3 with scalar math.
 
-Nothing here calls :mod:`skyroute.model.pricing` or the energy model's methods: only the
-drone's published parameters (masses, speeds, Liu coefficients ``c_h, c4, c5``, climb
-efficiency, airspeed limit) are read from the spec object.
+Nothing here reads skyroute: the drone's parameters come from ``drones.toml``
+(:mod:`oracle.drones`), the wind vector from :mod:`oracle.wind`.
 
-* Frames: x east, y north; a segment's heading is ``atan2(dy, dx)``; the wind *blows from*
-  ``from_deg`` clockwise from north, so its velocity is ``-w (sin from, cos from)``.
-* Air velocity = ground velocity - wind velocity.
-  A commanded ground speed ``V`` flies the segment at ``V`` with airspeed
-  ``|V u - w_vec|``; a commanded airspeed ``V`` flies at the ground speed ``g`` along ``u``
-  solving ``|g u - w_vec| = V``, ``g = w.u + sqrt(V^2 - |w|^2 + (w.u)^2)`` (infeasible if
-  the root is not real or ``g <= 0``). Airspeeds above the drone's limit are infeasible.
+* Air velocity = ground velocity - wind velocity. A commanded ground speed ``V`` flies the
+  segment at ``V`` with airspeed ``|V u - w|``; a commanded airspeed ``V`` flies at the ground
+  speed ``g`` along ``u`` solving ``|g u - w| = V``, ``g = w.u + sqrt(V^2 - |w|^2 + (w.u)^2)``
+  (infeasible if the root is not real or ``g <= 0``; SPEC's ``-h + sqrt(Va^2 - c^2)``).
+  Airspeeds above the drone's limit are infeasible.
 * Liu et al. (ICUAS 2017) power: ``P = c_h T^1.5 + c4 Va^3`` with
-  ``T = sqrt((m g - c5 Va^2)^2 + (c4 Va^2)^2)``, ``g = 9.81 m/s^2``.
-* A segment takes ``length / g`` seconds and ``P * time + m g max(climb, 0) / eff`` joules.
+  ``T = sqrt((m g - c5 Va^2)^2 + (c4 Va^2)^2)``.
+* A segment takes ``length / g`` seconds and ``P * time + m g max(climb, 0) / eff`` joules
+  (docs/model.md: descents are free, climb does not change the time).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
 
-GRAVITY = 9.81
-"""m/s^2 (SPEC section 3)."""
+from oracle.drones import Drone, gravity
+from oracle.wind import velocity
+
+GRAVITY = gravity()
+"""m/s^2 (SPEC section 3), from the oracle's data file."""
 
 
 def liu_power_w(c_h: float, c4: float, c5: float, mass_kg: float, airspeed: float) -> float:
@@ -41,8 +41,7 @@ def hover_power_w(c_h: float, mass_kg: float) -> float:
 def speeds(policy: str, speed: float, wind_speed: float, from_deg: float,
            heading_rad: float) -> tuple[float, float] | None:
     """``(airspeed, ground speed)`` along a heading, or None when the wind forbids it."""
-    we = -wind_speed * math.sin(math.radians(from_deg))
-    wn = -wind_speed * math.cos(math.radians(from_deg))
+    we, wn = velocity(wind_speed, from_deg)
     ue, un = math.cos(heading_rad), math.sin(heading_rad)
     if policy == "ground":
         return math.hypot(speed * ue - we, speed * un - wn), speed
@@ -56,23 +55,12 @@ def speeds(policy: str, speed: float, wind_speed: float, from_deg: float,
     return speed, ground
 
 
-def liu_coefficients(drone: Any) -> tuple[float, float, float] | None:
-    """``(c_h, c4, c5)`` of a drone flying the Liu model, else None."""
-    model = drone.energy_model
-    if type(model).__name__ != "LiuModel":
-        return None
-    return float(model.c_h), float(model.c4), float(model.c5)
-
-
-def price_leg(drone: Any, length_m: float, heading_rad: float, climb_m: float,
+def price_leg(drone: Drone, length_m: float, heading_rad: float, climb_m: float,
               payload_kg: float, wind_speed: float, from_deg: float) -> tuple[float, float] | None:
     """``(time_s, energy_j)`` of one straight segment, or None where the wind forbids it.
 
     The energy is cruise plus climb; take-offs and landings are the caller's.
     """
-    coeff = liu_coefficients(drone)
-    if coeff is None:
-        raise ValueError(f"the oracle prices Liu-model drones only, not {drone.energy_model!r}")
     sp = speeds(drone.speed_policy, drone.cruise_speed_mps, wind_speed, from_deg, heading_rad)
     if sp is None:
         return None
@@ -82,6 +70,6 @@ def price_leg(drone: Any, length_m: float, heading_rad: float, climb_m: float,
         return None
     mass = drone.empty_mass_kg + payload_kg
     time_s = length_m / ground
-    energy = liu_power_w(*coeff, mass, airspeed) * time_s
+    energy = liu_power_w(drone.c_h, drone.c4, drone.c5, mass, airspeed) * time_s
     energy += mass * GRAVITY * max(climb_m, 0.0) / drone.climb_efficiency
     return time_s, energy
