@@ -1,7 +1,11 @@
 """Cross-check of the evaluator and the planners against an independent brute-force oracle.
 
-The oracle (``tests/oracle/bruteforce.py``) is written from SPEC.md and docs/model.md only.
-Every instance is built from its seed, so a failure names the seed that reproduces it.
+The oracle (``tests/oracle/``) is written from SPEC.md and docs/model.md only and imports
+nothing of skyroute (``test_oracle_independence.py``). Each instance is plain data handed to
+both sides: a network file (read by the library's GeoJSON loader and by the oracle's), a drone
+name with the same settings changed on each (the oracle's parameters are ``drones.toml``), the
+same wind rows and each pad reservation committed on both calendars. Every instance is built
+from its seed, so a failure names the seed that reproduces it.
 """
 
 from __future__ import annotations

@@ -1,9 +1,11 @@
 """The energy equations written out (tests/oracle/physics.py) against the library's pricing.
 
 Independent of :func:`skyroute.model.pricing.price_segments`: the oracle prices one leg at a
-time from the drone's published parameters with scalar math and vector wind, and a few values
-are worked out by hand below. A change to gravity, the Liu form, the wind triangle, the
-airspeed limit, the climb term or the take-off cost fails here.
+time from its own drone parameters (``tests/oracle/drones.toml``, each value with its source)
+with scalar math and vector wind, and a few values are worked out by hand below. A change to
+gravity, the Liu form, the wind triangle, the airspeed limit, the climb term, the take-off
+cost or a catalogue value fails here. The oracle's own geometry, relative wind, charging
+curves and pad rule are pinned by named cases at the end.
 """
 
 from __future__ import annotations
