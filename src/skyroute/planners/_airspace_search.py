@@ -67,7 +67,7 @@ class _Label:
     slope: float  # d(SoC)/dt over the window [1/s]
     landed: bool
     parent: _Label | None
-    dt: float  # flight time of the leg that arrived here [s]
+    dep0: float  # the parent's departure for this label's t0 (stops: for its landing) [s]
     stop: bool = False
     arrive: float = math.nan  # stops: the landing time
     goal: bool = False
@@ -230,7 +230,7 @@ class AirspaceSearch:
         """The optimal goal label, or None when no plan exists."""
         release = float(self.request.release_s)
         pos = 0 if self.route is not None else -1
-        self.push(_Label(self.src, pos, release, math.inf, 1.0, 0.0, True, None, 0.0))
+        self.push(_Label(self.src, pos, release, math.inf, 1.0, 0.0, True, None, math.nan))
         budget = max_expansions
         while self.heap:
             _, _, lab = heapq.heappop(self.heap)
@@ -298,16 +298,17 @@ class AirspaceSearch:
         """Labels at ``v`` for the departures ``[a, b]`` of ``lab`` (SoC ``sa`` at ``a``)."""
         pos = lab.pos + 1 if self.route is not None else -1
         if v == self.dst and (self.route is None or pos == len(self.route) - 1):
-            self.push(_Label(v, pos, a + dt, a + dt, sa, 0.0, True, lab, dt, goal=True))
+            self.push(_Label(v, pos, a + dt, a + dt, sa, 0.0, True, lab, a, goal=True))
         elif not lands:
-            self.push(_Label(v, pos, a + dt, b + dt, sa, lab.slope, False, lab, dt))
+            self.push(_Label(v, pos, a + dt, b + dt, sa, lab.slope, False, lab, a))
         else:
-            self.land(lab, v, pos, dt, a + dt, b + dt, sa)
+            self.land(lab, v, pos, a, a + dt, b + dt, sa)
 
     def land(
-        self, parent: _Label, v: int, pos: int, dt: float, a0: float, a1: float, sa0: float
+        self, parent: _Label, v: int, pos: int, dep: float, a0: float, a1: float, sa0: float
     ) -> None:
-        """One stop label per free interval of each pad usable after landing in ``[a0, a1]``."""
+        """Stop labels for landing in ``[a0, a1]`` (departing from ``parent`` at ``dep`` for
+        ``a0``): one per free pad interval while charging, else the merged windows."""
         pads = self.ctx.pads
         charging = self.ctx.drone.charging
         full = charging.full_soc
@@ -317,7 +318,8 @@ class AirspaceSearch:
                     arrive = min(max(a0, gs), a1) if parent.slope else a0
                     soc = sa0 + (arrive - a0) * parent.slope
                     close = ge - GAP_MARGIN_S if math.isfinite(ge) else math.inf
-                    self.partial_stop(parent, v, pos, dt, arrive, soc, max(arrive, gs), close)
+                    left = dep + (arrive - a0)
+                    self.partial_stop(parent, v, pos, left, arrive, soc, max(arrive, gs), close)
             return
         # Departing with the same charge whatever the pad: the stop's windows merged over the
         # pads, each next one made only when the one before is expanded.
@@ -339,7 +341,7 @@ class AirspaceSearch:
                     0.0,
                     True,
                     parent,
-                    dt,
+                    dep,
                     True,
                     a0,
                     later=windows,
@@ -351,13 +353,14 @@ class AirspaceSearch:
         parent: _Label,
         v: int,
         pos: int,
-        dt: float,
+        dep: float,
         arrive: float,
         soc: float,
         begin: float,
         close: float,
     ) -> None:
-        """A charging window from ``begin`` and, once full, a holding window until ``close``."""
+        """A charging window from ``begin`` and, once full, a holding window until ``close``
+        (landing at ``arrive``, departing from ``parent`` at ``dep``)."""
         if begin > close:
             return
         full = self.ctx.drone.charging.full_soc
@@ -366,11 +369,11 @@ class AirspaceSearch:
         if at_full > begin:
             self.push(
                 _Label(
-                    v, pos, begin, min(at_full, close), soc, rate, True, parent, dt, True, arrive
+                    v, pos, begin, min(at_full, close), soc, rate, True, parent, dep, True, arrive
                 )
             )
         if at_full < close:
-            self.push(_Label(v, pos, at_full, close, full, 0.0, True, parent, dt, True, arrive))
+            self.push(_Label(v, pos, at_full, close, full, 0.0, True, parent, dep, True, arrive))
 
     def decisions(self, goal: _Label) -> tuple[list[int], dict[int, float], dict[int, float]]:
         """``(route, stop targets, requested departures)`` of the goal's plan."""
@@ -379,7 +382,8 @@ class AirspaceSearch:
         tau = goal.t0
         while lab is not None:
             chain.append((lab, tau))
-            tau = (lab.arrive if lab.stop else tau) - lab.dt
+            # the parent's departure, exact where it is a window's start (a wind change)
+            tau = lab.dep0 if lab.stop or lab.goal else lab.dep0 + (tau - lab.t0)
             lab = lab.parent
         chain.reverse()
         route: list[int] = []

@@ -431,7 +431,7 @@ class OptimalPlanner:
         route, stops, departures = search.decisions(goal)
         plan = evaluate(ctx, request, route, stops, planner=self.name, departures=departures)
         plan.extra["label_arrival_s"] = goal.t0
-        proven = plan.delivered and plan.arrival_s <= goal.t0 + ARRIVAL_TOLERANCE_S
+        proven = bool(plan.delivered and plan.arrival_s <= goal.t0 + ARRIVAL_TOLERANCE_S)
         return dataclasses.replace(plan, proven_optimal=proven)
 
 
