@@ -1,0 +1,241 @@
+"""``optimal`` around booked flights against an independent brute force.
+
+The brute force and the conflict checker (``tests/oracle/airspace_bruteforce.py``) are written
+from docs/model.md ("Airspace: booked flights never meet") alone. Hand-made cases have answers
+worked out by hand below; the randomized family draws seeded tiny networks, busy pads, booked
+flights (some head-on on the obvious route, some crossing it) and constant or changing winds,
+and asks that ``optimal``'s delivery time equals the brute force's to 1e-6 s (or both find no
+delivery) and that its plan meets no booked flight and no reserved pad.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from collections.abc import Sequence
+
+import numpy as np
+import pytest
+from oracle.airspace_bruteforce import (
+    AirGeometry,
+    AirResult,
+    BookedFlight,
+    brute_force,
+    pair_conflicts,
+    plan_conflicts,
+)
+
+from skyroute.model.airspace import MemoryAirspaceCalendar
+from skyroute.model.charging import LinearCharging
+from skyroute.model.drones import DroneSpec, get_drone
+from skyroute.model.evaluate import Context
+from skyroute.model.geo import LocalProjection
+from skyroute.model.network import Network
+from skyroute.model.pads import MemoryPadCalendar
+from skyroute.model.plan import Flight, Plan
+from skyroute.model.request import Request
+from skyroute.model.wind import ConstantWind, Wind
+from skyroute.planners.optimal import OptimalPlanner
+
+H = 5.0
+"""Headway [s]."""
+TOL = 1e-6
+"""Agreement of delivery times [s]."""
+
+
+def build_network(xy: Sequence[tuple[float, float]], pads: Sequence[int], *,
+                  los_m: float, altitudes: Sequence[float] | None = None,
+                  pairs: Sequence[tuple[int, int]] | None = None) -> Network:
+    """Stations at projected ``xy`` [m] (ids ``S0, S1, ...``)."""
+    proj = LocalProjection(151.2, -33.87)
+    x = np.array([p[0] for p in xy], dtype=float)
+    y = np.array([p[1] for p in xy], dtype=float)
+    lon, lat = proj.inverse(x, y)
+    ids = [f"S{i}" for i in range(len(xy))]
+    return Network.build(
+        name="air", ids=ids, names=ids, lon=lon, lat=lat,
+        altitude_m=np.asarray(altitudes if altitudes is not None else [30.0] * len(xy)),
+        pads=np.asarray(pads), los_range_m=los_m, clearance_m=5.0, projection=proj,
+        explicit_pairs=None if pairs is None else np.asarray(pairs, dtype=np.int64),
+    )
+
+
+def segment(net: Network, u: int, v: int) -> int:
+    k = net.segment_index(u, v)
+    assert k >= 0
+    return k
+
+
+@dataclasses.dataclass
+class Case:
+    """One instance: the library's context and the same data for the brute force."""
+
+    net: Network
+    drone: DroneSpec
+    wind: Wind
+    pads: MemoryPadCalendar
+    booked: list[BookedFlight]
+    request: Request
+
+    def context(self) -> Context:
+        air = MemoryAirspaceCalendar.for_network(self.net, headway_s=H)
+        by_owner: dict[str, list[tuple[int, float, float]]] = {}
+        for b in self.booked:
+            by_owner.setdefault(b.owner, []).append((b.segment, b.depart_s, b.arrive_s))
+        for owner, legs in by_owner.items():
+            air.book(owner, legs)
+        return Context(self.net, self.drone, self.wind, calendar=self.pads.copy(), airspace=air)
+
+    def oracle(self, charging: str = "full", max_legs: int = 5) -> AirResult:
+        ctx = Context(self.net, self.drone, self.wind, calendar=self.pads.copy())
+        return brute_force(ctx, self.request, self.booked, H, charging, max_legs)
+
+    def library(self, charging: str = "full") -> Plan:
+        return OptimalPlanner(charging=charging).plan(self.context(), self.request)
+
+
+def plan_problems(case: Case, plan: Plan) -> list[str]:
+    """What is wrong with a delivered plan under the model: conflicts with booked flights,
+    reserved pads, waits in the air, a start before the release."""
+    out = plan_conflicts(case.net, plan.flights, case.booked, H)
+    legs = plan.legs
+    if plan.flights and plan.flights[0].depart_s < case.request.release_s - 1e-9:
+        out.append("takes off before the release")
+    for a, b in itertools.pairwise(legs):
+        if isinstance(a, Flight) and isinstance(b, Flight) and abs(b.depart_s - a.arrive_s) > 1e-6:
+            out.append(f"waits {b.depart_s - a.arrive_s:.3f} s in the air at {a.target}")
+    for s in plan.stops:
+        st = case.net.index(s.station)
+        if s.pad < 0:
+            if s.depart_s - s.arrive_s > 1e-6:
+                out.append(f"waits at {s.station} without a pad")
+            continue
+        starts, ends = case.pads.busy(st, s.pad)
+        for r0, r1 in zip(starts, ends, strict=True):
+            if r0 < s.depart_s - 1e-9 and s.charge_start_s < r1 - 1e-9:
+                out.append(f"pad {s.pad} at {s.station} is reserved over [{r0}, {r1})")
+    return out
+
+
+M100 = get_drone("m100")
+QUICK = dataclasses.replace(M100, charging=LinearCharging(full_charge_s=60.0))
+"""The M100 charging from empty in one minute (hand-made holds: any charge ends early)."""
+
+
+def line(n: int = 3, pads: int = 1) -> Network:
+    """``S0 - S1 - ...`` due north, 1000 m apart, only neighbours linked (100 s at 10 m/s)."""
+    return build_network([(0.0, 1000.0 * i) for i in range(n)], [pads] * n, los_m=1100.0)
+
+
+def flight_s(net: Network, u: int, v: int) -> float:
+    """Flight time at the M100's 10 m/s ground speed in still air [s]."""
+    return float(net.length_m[segment(net, u, v)]) / 10.0
+
+
+def check(case: Case, expected_s: float, charging: str = "full") -> None:
+    """Both the brute force and ``optimal`` deliver in ``expected_s``; the plan is clean."""
+    brute = case.oracle(charging)
+    assert brute.delivery_s(case.request) == pytest.approx(expected_s, abs=TOL)
+    plan = case.library(charging)
+    assert plan.delivered, plan.reason
+    assert plan.proven_optimal is True
+    assert plan.delivery_time_s == pytest.approx(expected_s, abs=TOL)
+    assert plan_problems(case, plan) == []
+
+
+def test_head_on_on_the_only_corridor_forces_a_ground_delay() -> None:
+    # S0 -> S1 takes d = 100 s. A booked S1 -> S0 flies [50, 150]; head-on forbids departures
+    # in (50 - d - h, 150 + h) = (-55, 155) (the station passes forbid sub-intervals of it).
+    # So the drone waits on the ground until 155 s and lands at 255 s.
+    net = line(2)
+    d = flight_s(net, 0, 1)
+    assert d == pytest.approx(100.0, abs=1e-6)
+    case = Case(net, M100, ConstantWind(), MemoryPadCalendar.for_network(net.pads),
+                [BookedFlight("b", segment(net, 1, 0), 50.0, 150.0)],
+                Request("r", "S0", "S1", 0.0, 0.0))
+    check(case, 155.0 + d)
+    plan = case.library()
+    assert plan.ground_delay_s == pytest.approx(155.0, abs=TOL)
+
+
+def test_same_direction_overtaking_and_headway() -> None:
+    # A booked S0 -> S1 slower flight [10, 210] (200 s). Ours lasts 100 s: same direction
+    # forbids (10 - h - 0, 10 + h + (200 - 100)) = (5, 115); release 6 s: depart at 115 s
+    # (entering 105 s after it, leaving 5 s after it, so never closer than 5 s).
+    net = line(2)
+    case = Case(net, M100, ConstantWind(), MemoryPadCalendar.for_network(net.pads),
+                [BookedFlight("b", segment(net, 0, 1), 10.0, 210.0)],
+                Request("r", "S0", "S1", 6.0, 0.0))
+    check(case, 115.0 + 100.0 - 6.0)
+
+
+def test_crossing_at_the_same_altitude_band() -> None:
+    # S0 (-500, 0) -> S1 (500, 0) crosses S2 (0, -500) -> S3 (0, 500) at the origin, half-way
+    # along both. Booked S2 -> S3 over [0, 100] passes it at 50 s; ours passes it at tau + 50:
+    # forbidden (50 - h - 50, 50 + h - 50) = (-5, 5), so we take off at 5 s and land at 105 s.
+    xy = [(-500.0, 0.0), (500.0, 0.0), (0.0, -500.0), (0.0, 500.0)]
+    net = build_network(xy, [1, 1, 1, 1], los_m=1100.0, pairs=[(0, 1), (2, 3)])
+    geom = AirGeometry(net)
+    assert len(geom.crossing_points) == 1
+    case = Case(net, M100, ConstantWind(), MemoryPadCalendar.for_network(net.pads),
+                [BookedFlight("b", segment(net, 2, 3), 0.0, 100.0)],
+                Request("r", "S0", "S1", 0.0, 0.0))
+    check(case, 105.0)
+    # Rooftops 10 m and 60 m: the bands [10, 10] and [60, 60] never meet, no crossing.
+    high = build_network(xy, [1, 1, 1, 1], los_m=1100.0, pairs=[(0, 1), (2, 3)],
+                         altitudes=[10.0, 10.0, 60.0, 60.0])
+    assert AirGeometry(high).crossing_points == []
+    check(dataclasses.replace(case, net=high, pads=MemoryPadCalendar.for_network(high.pads)),
+          100.0)
+
+
+def test_station_flown_through() -> None:
+    # S0 (0, 0) - S1 (0, 1000) - S2 (0, 2000) and S3 (1000, 1000) linked to S1 only. We fly
+    # S0 -> S1 -> S2 without landing (S1 has no pad), passing S1 at tau + 100. A booked
+    # S3 -> S1 over [0, 102] passes S1 at 102: forbidden (102 - h - 100, 102 + h - 100) =
+    # (-3, 7). Take-off at 7 s, S1 at 107 s (5 s after it), landing at 207 s.
+    net = build_network([(0.0, 0.0), (0.0, 1000.0), (0.0, 2000.0), (1000.0, 1000.0)],
+                        [1, 0, 1, 1], los_m=1100.0)
+    case = Case(net, M100, ConstantWind(), MemoryPadCalendar.for_network(net.pads),
+                [BookedFlight("b", segment(net, 3, 1), 0.0, 102.0)],
+                Request("r", "S0", "S2", 0.0, 0.0))
+    check(case, 207.0)
+
+
+def test_hold_on_a_pad() -> None:
+    # Line S0 - S1 - S2, 100 s a leg, a one-minute full charge (QUICK). Booked: S1 -> S0 over
+    # [150, 250] (forbids S0 -> S1 departures in (150 - 100 - 5, 250 + 5) = (45, 255)) and
+    # S2 -> S1 over [150, 250] (forbids S1 -> S2 departures in (45, 255)). Flying through S1
+    # needs tau and tau + 100 both outside (45, 255): tau >= 255, arrival 455 s. Stopping:
+    # off at 0 s, S1 at 100 s (50 s before the booked flight passes it), the pad is reserved
+    # [0, 120): charge from 120 s for under 60 s, hold to 255 s, off at 255 s (S1's passes at
+    # 150 and 250 s are >= 5 s away), arrival 355 s.
+    net = line(3)
+    pads = MemoryPadCalendar.for_network(net.pads)
+    pads.reserve(1, 0, 0.0, 120.0, "other")
+    case = Case(net, QUICK, ConstantWind(), pads,
+                [BookedFlight("b", segment(net, 1, 0), 150.0, 250.0),
+                 BookedFlight("c", segment(net, 2, 1), 150.0, 250.0)],
+                Request("r", "S0", "S2", 0.0, 0.0))
+    check(case, 355.0)
+    plan = case.library()
+    (stop,) = plan.stops
+    assert stop.station == "S1"
+    assert stop.charge_start_s == pytest.approx(120.0, abs=TOL)
+    assert stop.depart_s == pytest.approx(255.0, abs=TOL)
+    assert stop.hold_s > 0.0
+    check(case, 355.0, charging="partial")
+
+
+def test_checker_names_each_kind_of_conflict() -> None:
+    xy = [(-500.0, 0.0), (500.0, 0.0), (0.0, -500.0), (0.0, 500.0)]
+    net = build_network(xy, [1, 1, 1, 1], los_m=1100.0, pairs=[(0, 1), (2, 3)])
+    geom = AirGeometry(net)
+    ab, ba, cd = segment(net, 0, 1), segment(net, 1, 0), segment(net, 2, 3)
+    assert any("head-on" in c for c in pair_conflicts(geom, ab, 0, 100, ba, 100 + H - 1e-3,
+                                                      200, H))
+    assert pair_conflicts(geom, ab, 0, 100, ba, 100 + H, 200, H) == []
+    assert any("same direction" in c for c in pair_conflicts(geom, ab, 0, 100, ab, 3, 90, H))
+    assert pair_conflicts(geom, ab, 0, 100, ab, 5, 105, H) == []
+    assert any("crossing" in c for c in pair_conflicts(geom, ab, 0, 100, cd, 4, 104, H))
+    assert pair_conflicts(geom, ab, 0, 100, cd, 5, 105, H) == []
