@@ -11,6 +11,8 @@ delivery) and that its plan meets no booked flight and no reserved pad.
 from __future__ import annotations
 
 import dataclasses
+import heapq
+import math
 import itertools
 from collections.abc import Sequence
 
@@ -34,7 +36,7 @@ from skyroute.model.network import Network
 from skyroute.model.pads import MemoryPadCalendar
 from skyroute.model.plan import Flight, Plan
 from skyroute.model.request import Request
-from skyroute.model.wind import ConstantWind, Wind
+from skyroute.model.wind import ConstantWind, Wind, WindSeries
 from skyroute.planners.optimal import OptimalPlanner
 
 H = 5.0
@@ -239,3 +241,145 @@ def test_checker_names_each_kind_of_conflict() -> None:
     assert pair_conflicts(geom, ab, 0, 100, ab, 5, 105, H) == []
     assert any("crossing" in c for c in pair_conflicts(geom, ab, 0, 100, cd, 4, 104, H))
     assert pair_conflicts(geom, ab, 0, 100, cd, 5, 105, H) == []
+
+
+# ---------------------------------------------------------------------- random instances
+def random_network(rng: np.random.Generator) -> Network:
+    """4-7 stations in general position, strongly connected, pads 0-2 (two or more with)."""
+    while True:
+        n = int(rng.integers(4, 8))
+        half = float(rng.uniform(400.0, 800.0))
+        xy = [(float(a), float(b)) for a, b in rng.uniform(-half, half, (n, 2))]
+        pads = rng.integers(0, 3, n)
+        if (pads >= 1).sum() < 2:
+            continue
+        try:
+            net = build_network(xy, pads.tolist(), los_m=float(rng.uniform(0.8, 1.3)) * half,
+                                altitudes=rng.uniform(20.0, 60.0, n).round(1).tolist())
+        except Exception:  # stations closer than the minimum spacing: draw again
+            continue
+        if len(net.components()) == 1:
+            return net
+
+
+def random_wind(rng: np.random.Generator, release: float, series: bool) -> Wind:
+    speed, from_deg = float(rng.uniform(0.0, 6.0)), float(rng.uniform(0.0, 360.0))
+    if not series:
+        return ConstantWind(speed, from_deg)
+    rows = int(rng.integers(2, 5))
+    times = [release - 10.0, *sorted(rng.uniform(release + 20.0, release + 1500.0, rows - 1))]
+    return WindSeries(tuple(times), tuple(rng.uniform(0.0, 7.0, rows).tolist()),
+                      tuple(rng.uniform(0.0, 360.0, rows).tolist()))
+
+
+def fastest_route(net: Network, ctx: Context, req: Request) -> list[int]:
+    """Segments of the least-flight-time route in the wind at the release (no battery)."""
+
+    src, dst = net.index(req.source), net.index(req.destination)
+    dist, back, heap = {src: 0.0}, {}, [(0.0, src)]
+    while heap:
+        d0, u = heapq.heappop(heap)
+        if d0 > dist[u]:
+            continue
+        for k in range(net.out_segments(u).start, net.out_segments(u).stop):
+            t, _, ok, _ = ctx.segment(req.payload_kg, req.release_s, k)
+            v = int(net.segments.dst[k])
+            if ok and d0 + t < dist.get(v, math.inf):
+                dist[v], back[v] = d0 + t, k
+                heapq.heappush(heap, (d0 + t, v))
+    ks, v = [], dst
+    while v != src and v in back:
+        ks.append(back[v])
+        v = int(net.segments.src[back[v]])
+    return ks[::-1]
+
+
+def random_bookings(rng: np.random.Generator, net: Network, ctx: Context, req: Request,
+                    n: int) -> list[BookedFlight]:
+    """Up to ``n`` mutually clear booked flights (one or two legs each): head-on and
+    same-direction flights on the fastest route timed to meet the drone, flights over its
+    crossings and stations, and flights at random."""
+    geom = AirGeometry(net)
+    route = fastest_route(net, ctx, req)
+    t, passes = req.release_s, []
+    for k in route:
+        d = ctx.segment(req.payload_kg, t, k)[0]
+        passes.append((k, t, d))
+        t += d
+    seg = net.segments
+    reverse = {(int(seg.src[k]), int(seg.dst[k])): k for k in range(net.n_segments)}
+    booked: list[BookedFlight] = []
+    for i in range(4 * n):
+        if len(booked) >= n:
+            break
+        kind = rng.integers(0, 4) if passes else 3
+        slack = float(rng.uniform(-150.0, 300.0))
+        if kind <= 1:  # on the route's corridor, head-on (0) or behind/ahead (1)
+            k, t0, d = passes[int(rng.integers(len(passes)))]
+            kb = reverse[(geom.dst[k], geom.src[k])] if kind == 0 else k
+            db = d * float(rng.uniform(0.6, 1.6))
+            legs = [(kb, t0 + slack, t0 + slack + db)]
+        elif kind == 2:  # over a crossing or a station of the route
+            k, t0, d = passes[int(rng.integers(len(passes)))]
+            points = geom.fractions(k)
+            pid, f = points[int(rng.integers(len(points)))]
+            others = [kb for kb in range(net.n_segments) if kb != k
+                      and any(p == pid for p, _ in geom.fractions(kb))]
+            if not others:
+                continue
+            kb = others[int(rng.integers(len(others)))]
+            fb = dict(geom.fractions(kb))[pid]
+            db = float(net.length_m[kb]) / float(rng.uniform(6.0, 14.0))
+            start = t0 + f * d - fb * db + float(rng.uniform(-20.0, 20.0)) + slack * 0.1
+            legs = [(kb, start, start + db)]
+        else:  # anywhere, perhaps continuing on a second segment
+            kb = int(rng.integers(net.n_segments))
+            start = req.release_s + float(rng.uniform(-300.0, 2500.0))
+            db = float(net.length_m[kb]) / float(rng.uniform(6.0, 14.0))
+            legs = [(kb, start, start + db)]
+            nxt = list(range(net.out_segments(geom.dst[kb]).start,
+                             net.out_segments(geom.dst[kb]).stop))
+            if rng.random() < 0.4 and nxt:
+                k2 = nxt[int(rng.integers(len(nxt)))]
+                d2 = float(net.length_m[k2]) / float(rng.uniform(6.0, 14.0))
+                legs.append((k2, start + db, start + db + d2))
+        new = [BookedFlight(f"b{i}", *leg) for leg in legs]
+        if all(not pair_conflicts(geom, a.segment, a.depart_s, a.arrive_s, b.segment,
+                                  b.depart_s, b.arrive_s, H + 0.01) for a in new for b in booked):
+            booked.extend(new)
+    return booked
+
+
+def random_pads(rng: np.random.Generator, net: Network, release: float) -> MemoryPadCalendar:
+    pads = MemoryPadCalendar.for_network(net.pads)
+    for st in range(net.n_stations):
+        for pad in range(int(net.pads[st])):
+            t = release + float(rng.uniform(-500.0, 800.0))
+            for _ in range(int(rng.integers(0, 4))):
+                length = float(rng.uniform(100.0, 1500.0))
+                pads.reserve(st, pad, t, t + length, "background")
+                t += length + float(rng.uniform(20.0, 900.0))
+    return pads
+
+
+def random_case(seed: int, *, series: bool, charge_s: float | None = None) -> Case:
+    """A seeded instance; segments take 15-60 % of the usable battery."""
+    rng = np.random.default_rng(seed)
+    net = random_network(rng)
+    drone = M100
+    full = charge_s if charge_s is not None else float(rng.choice([300.0, 900.0, 2400.0]))
+    drone = dataclasses.replace(drone, charging=LinearCharging(full_charge_s=full))
+    payload = float(rng.uniform(0.0, drone.max_payload_kg))
+    release = float(rng.uniform(0.0, 500.0))
+    wind = random_wind(rng, release, series)
+    probe = Context(net, drone, wind)
+    energy = np.median([probe.segment(payload, release, k)[1] for k in range(net.n_segments)])
+    frac = float(rng.uniform(0.15, 0.6))
+    net = net.scaled(frac * drone.usable_j / float(energy))
+    dst = int(rng.choice(np.flatnonzero(net.pads >= 1)))  # a destination needs a pad
+    src = int(rng.choice([v for v in range(net.n_stations) if v != dst]))
+    req = Request(f"r{seed}", net.ids[int(src)], net.ids[int(dst)], release, payload)
+    pads = random_pads(rng, net, release)
+    ctx = Context(net, drone, wind)
+    booked = random_bookings(rng, net, ctx, req, int(rng.integers(4, 15)))
+    return Case(net, drone, wind, pads, booked, req)

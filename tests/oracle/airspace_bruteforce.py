@@ -347,16 +347,21 @@ class AirspaceBruteForce:
         return dist
 
     def longer_bound(self) -> float:
-        """Least flight time of any ``max_legs + 1`` legs from the source, plus the release."""
+        """A lower bound on the arrival of any walk of more than ``max_legs`` legs: its first
+        ``max_legs + 1`` legs (never through the destination, where a walk ends) and then at
+        least the least flight time to the destination, from the release."""
         best = {self.src: 0.0}
         for _ in range(self.max_legs + 1):
             nxt: dict[int, float] = {}
             for u, t in best.items():
+                if u == self.dst:
+                    continue
                 for k in self.out[u]:
                     v = int(self.net.segments.dst[k])
                     nxt[v] = min(nxt.get(v, math.inf), t + self.min_dur[k])
             best = nxt
-        return self.req.release_s + min(best.values(), default=math.inf)
+        tail = [t + self.to_dst[v] for v, t in best.items()]
+        return self.req.release_s + min(tail, default=math.inf)
 
     # ------------------------------------------------------------------ chains
     def _chain_at(self, ks: Sequence[int], D: float) -> tuple[list[float], list[float],
@@ -503,6 +508,8 @@ class AirspaceBruteForce:
 
     def _ground(self, station: int, opts: list[Option], used: int,
                 history: list[tuple[list[int], float, float | None]]) -> None:
+        if used >= self.max_legs:
+            return
         lo = min((o.lo for o in opts), default=math.inf)
         stack: list[list[int]] = [[k] for k in self.out[station]]
         while stack:
