@@ -11,6 +11,7 @@ delivery) and that its plan meets no booked flight and no reserved pad.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import heapq
 import math
 import itertools
@@ -45,11 +46,17 @@ TOL = 1e-6
 """Agreement of delivery times [s]."""
 
 
+@functools.cache
+def projection() -> LocalProjection:
+    """One local projection for every test network (building one takes tens of ms)."""
+    return LocalProjection(151.2, -33.87)
+
+
 def build_network(xy: Sequence[tuple[float, float]], pads: Sequence[int], *,
                   los_m: float, altitudes: Sequence[float] | None = None,
                   pairs: Sequence[tuple[int, int]] | None = None) -> Network:
     """Stations at projected ``xy`` [m] (ids ``S0, S1, ...``)."""
-    proj = LocalProjection(151.2, -33.87)
+    proj = projection()
     x = np.array([p[0] for p in xy], dtype=float)
     y = np.array([p[1] for p in xy], dtype=float)
     lon, lat = proj.inverse(x, y)
@@ -272,46 +279,21 @@ def random_wind(rng: np.random.Generator, release: float, series: bool) -> Wind:
                       tuple(rng.uniform(0.0, 360.0, rows).tolist()))
 
 
-def fastest_route(net: Network, ctx: Context, req: Request) -> list[int]:
-    """Segments of the least-flight-time route in the wind at the release (no battery)."""
-
-    src, dst = net.index(req.source), net.index(req.destination)
-    dist, back, heap = {src: 0.0}, {}, [(0.0, src)]
-    while heap:
-        d0, u = heapq.heappop(heap)
-        if d0 > dist[u]:
-            continue
-        for k in range(net.out_segments(u).start, net.out_segments(u).stop):
-            t, _, ok, _ = ctx.segment(req.payload_kg, req.release_s, k)
-            v = int(net.segments.dst[k])
-            if ok and d0 + t < dist.get(v, math.inf):
-                dist[v], back[v] = d0 + t, k
-                heapq.heappush(heap, (d0 + t, v))
-    ks, v = [], dst
-    while v != src and v in back:
-        ks.append(back[v])
-        v = int(net.segments.src[back[v]])
-    return ks[::-1]
-
-
-def random_bookings(rng: np.random.Generator, net: Network, ctx: Context, req: Request,
-                    n: int) -> list[BookedFlight]:
-    """Up to ``n`` mutually clear booked flights (one or two legs each): head-on and
-    same-direction flights on the fastest route timed to meet the drone, flights over its
-    crossings and stations, and flights at random."""
+def add_bookings(rng: np.random.Generator, net: Network, req: Request,
+                 flights: Sequence[tuple[int, float, float]], booked: list[BookedFlight],
+                 n: int) -> None:
+    """Add up to ``n`` booked flights (one or two legs each) clear of ``booked``: head-on and
+    same-direction flights on the corridors of ``flights`` (a plan's legs) timed to meet
+    them, flights over their crossings and stations, and flights at random."""
     geom = AirGeometry(net)
-    route = fastest_route(net, ctx, req)
-    t, passes = req.release_s, []
-    for k in route:
-        d = ctx.segment(req.payload_kg, t, k)[0]
-        passes.append((k, t, d))
-        t += d
+    passes = [(k, t0, t1 - t0) for k, t0, t1 in flights]
     seg = net.segments
     reverse = {(int(seg.src[k]), int(seg.dst[k])): k for k in range(net.n_segments)}
-    booked: list[BookedFlight] = []
-    for i in range(4 * n):
-        if len(booked) >= n:
+    goal = len(booked) + n
+    for _ in range(4 * n):
+        if len(booked) >= goal:
             break
+        i = len(booked)
         kind = rng.integers(0, 4) if passes else 3
         slack = float(rng.uniform(-150.0, 300.0))
         if kind <= 1:  # on the route's corridor, head-on (0) or behind/ahead (1)
@@ -347,7 +329,6 @@ def random_bookings(rng: np.random.Generator, net: Network, ctx: Context, req: R
         if all(not pair_conflicts(geom, a.segment, a.depart_s, a.arrive_s, b.segment,
                                   b.depart_s, b.arrive_s, H + 0.01) for a in new for b in booked):
             booked.extend(new)
-    return booked
 
 
 def random_pads(rng: np.random.Generator, net: Network, release: float) -> MemoryPadCalendar:
@@ -363,7 +344,7 @@ def random_pads(rng: np.random.Generator, net: Network, release: float) -> Memor
 
 
 def random_case(seed: int, *, series: bool, charge_s: float | None = None) -> Case:
-    """A seeded instance; segments take 15-60 % of the usable battery."""
+    """A seeded instance; segments take 20-80 % of the usable battery."""
     rng = np.random.default_rng(seed)
     net = random_network(rng)
     drone = M100
@@ -374,12 +355,19 @@ def random_case(seed: int, *, series: bool, charge_s: float | None = None) -> Ca
     wind = random_wind(rng, release, series)
     probe = Context(net, drone, wind)
     energy = np.median([probe.segment(payload, release, k)[1] for k in range(net.n_segments)])
-    frac = float(rng.uniform(0.15, 0.6))
+    frac = float(rng.uniform(0.2, 0.8))
     net = net.scaled(frac * drone.usable_j / float(energy))
     dst = int(rng.choice(np.flatnonzero(net.pads >= 1)))  # a destination needs a pad
-    src = int(rng.choice([v for v in range(net.n_stations) if v != dst]))
+    others = [v for v in range(net.n_stations) if v != dst]
+    if rng.random() < 0.6:  # the station farthest from the destination, for longer trips
+        others = [max(others, key=lambda v: net.straight_line_m(v, dst))]
+    src = int(rng.choice(others))
     req = Request(f"r{seed}", net.ids[int(src)], net.ids[int(dst)], release, payload)
     pads = random_pads(rng, net, release)
-    ctx = Context(net, drone, wind)
-    booked = random_bookings(rng, net, ctx, req, int(rng.integers(4, 15)))
-    return Case(net, drone, wind, pads, booked, req)
+    case = Case(net, drone, wind, pads, [], req)
+    # Rounds of bookings that meet the best plan around the flights booked so far.
+    for _ in range(int(rng.integers(1, 4))):
+        best = case.oracle(max_legs=4)
+        add_bookings(rng, net, req, best.flights, case.booked, int(rng.integers(2, 6)))
+    add_bookings(rng, net, req, [], case.booked, int(rng.integers(0, 4)))
+    return case

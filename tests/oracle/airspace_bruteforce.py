@@ -127,6 +127,7 @@ class AirGeometry:
                 self.crossing_points.append((p.x, p.y))
                 at[c1].append((pid, p))
                 at[c2].append((pid, p))
+        self._passages: dict[tuple[int, float, float], list[tuple[int, float]]] = {}
         self.crossings: list[list[tuple[int, float]]] = []
         for k, c in enumerate(self.corridor):
             line = shapely.LineString([xy[self.src[k]], xy[self.dst[k]]])
@@ -139,7 +140,11 @@ class AirGeometry:
 
     def passages(self, k: int, t0: float, t1: float) -> list[tuple[int, float]]:
         """``(point, time)`` at which a leg of segment ``k`` over ``[t0, t1]`` passes."""
-        return [(pid, t0 + f * (t1 - t0)) for pid, f in self.fractions(k)]
+        key = (k, t0, t1)
+        hit = self._passages.get(key)
+        if hit is None:
+            hit = self._passages[key] = [(pid, t0 + f * (t1 - t0)) for pid, f in self.fractions(k)]
+        return hit
 
     def name(self, pid: int) -> str:
         return f"station {pid}" if pid < self.n else f"crossing {pid - self.n}"
@@ -212,6 +217,9 @@ def plan_conflicts(net: Network, flights: Sequence[Any], booked: Sequence[Booked
 
 
 # ---------------------------------------------------------------------- the search
+Step = tuple[list[int], float, "float | None", "Piece"]
+"""One chain of a plan: its segments, departure, the SoC charged to before it, its piece."""
+
 @dataclass(frozen=True)
 class Option:
     """Departures a ground point allows: ``D`` in ``[lo, hi]``, leaving with SoC ``S(D)``.
@@ -306,6 +314,9 @@ class AirspaceBruteForce:
         self.src = self.net.index(request.source)
         self.dst = self.net.index(request.destination)
         self.max_legs = max_legs
+        self._prices: dict[tuple[int, int], tuple[float, float, bool]] = {}
+        self._piece_cache: dict[tuple[int, ...], list[Piece]] = {}
+        self._forbidden: dict[tuple[int, float], list[tuple[float, float]]] = {}
         self.out: list[list[int]] = [[] for _ in range(self.net.n_stations)]
         for k in range(self.net.n_segments):
             self.out[int(self.net.segments.src[k])].append(k)
@@ -316,8 +327,12 @@ class AirspaceBruteForce:
 
     # ------------------------------------------------------------------ pricing
     def _price(self, t: float, k: int) -> tuple[float, float, bool]:
-        d, e, ok, _ = self.ctx.segment(self.req.payload_kg, t, k)
-        return d, e, ok
+        key = (self.ctx.wind.state_at(t), k)
+        hit = self._prices.get(key)
+        if hit is None:
+            d, e, ok, _ = self.ctx.segment(self.req.payload_kg, t, k)
+            hit = self._prices[key] = (d, e, ok)
+        return hit
 
     def _min_durations(self) -> list[float]:
         times = [-1e+18, *self.switches]
@@ -364,47 +379,39 @@ class AirspaceBruteForce:
         return self.req.release_s + min(tail, default=math.inf)
 
     # ------------------------------------------------------------------ chains
-    def _chain_at(self, ks: Sequence[int], D: float) -> tuple[list[float], list[float],
-                                                               list[float], bool]:
-        """Offsets, durations and energies (take-off, landing included) flown from ``D``."""
-        t, off, dur, en, ok = D, [], [], [], True
-        for j, k in enumerate(ks):
-            d, e, feas = self._price(t, k)
-            ok = ok and feas
-            if j == 0:
-                e += self.drone.takeoff_j
-            if j == len(ks) - 1:
-                e += self.drone.landing_j
-            off.append(t - D)
-            dur.append(d)
-            en.append(e)
-            t += d
-        return off, dur, en, ok
+    def _pieces(self, ks: tuple[int, ...]) -> list[Piece]:
+        """The chain's pieces ``[a, b]`` of departures over the whole time line (``b``
+        inclusive: the next piece's start minus one ulp); one piece under a constant wind.
 
-    def _pieces(self, ks: Sequence[int], lo: float, hi: float) -> list[Piece]:
-        """The chain's pieces ``[a, b]`` of departures in ``[lo, hi]`` (``b`` inclusive: the
-        next piece's start minus one ulp, or ``hi``); one piece under a constant wind."""
-
-        def spans(cuts: list[float]) -> list[tuple[float, float]]:
-            ends = [math.nextafter(c, -math.inf) for c in cuts[1:]] + [hi]
-            return list(zip(cuts, ends, strict=True))
-
-        def sample(a: float, b: float) -> float:
-            return a + 1.0 if math.isinf(b) else (a + b) / 2.0
-
-        cuts = sorted({lo, *(T for T in self.switches if lo < T <= hi)})
-        for j in range(1, len(ks)):
-            new = set(cuts)
-            for a, b in spans(cuts):
-                off, dur, _, _ = self._chain_at(ks[:j], sample(a, b))
-                off_j = off[-1] + dur[-1]
-                new.update(T - off_j for T in self.switches if a < T - off_j <= b)
-            cuts = sorted(new)
-        pieces = []
-        for a, b in spans(cuts):
-            off, dur, en, ok = self._chain_at(ks, sample(a, b))
-            pieces.append(Piece(a, b, off, dur, en, ok))
-        return pieces
+        Built leg by leg (cached per chain): the pieces of ``ks[:-1]`` are cut where the
+        last leg's departure ``D + off`` crosses a wind change ``T``, at ``D = T - off``.
+        """
+        hit = self._piece_cache.get(ks)
+        if hit is not None:
+            return hit
+        if len(ks) == 1:
+            base = [Piece(-math.inf, math.inf, [], [], [], True)]
+        else:
+            base = self._pieces(ks[:-1])
+        out = []
+        for p in base:
+            off = p.total_s if p.off else 0.0
+            cuts = [p.a, *sorted(T - off for T in self.switches if p.a < T - off <= p.b)]
+            ends = [math.nextafter(c, -math.inf) for c in cuts[1:]] + [p.b]
+            for a, b in zip(cuts, ends, strict=True):
+                if math.isinf(a) and math.isinf(b):
+                    sample = 0.0
+                elif math.isinf(a):
+                    sample = b - 1.0
+                elif math.isinf(b):
+                    sample = a + 1.0
+                else:
+                    sample = (a + b) / 2.0
+                d, e, ok = self._price(sample + off, ks[-1])
+                out.append(Piece(a, b, [*p.off, off], [*p.dur, d], [*p.energy, e],
+                                 p.feasible and ok))
+        self._piece_cache[ks] = out
+        return out
 
     def _safe(self, ks: Sequence[int], p: Piece, D: float) -> bool:
         return not any(
@@ -417,10 +424,18 @@ class AirspaceBruteForce:
         """Left and right ends (in ``D``) of the chain's forbidden departure intervals."""
         lefts, rights = [], []
         for j, k in enumerate(ks):
-            for lo, hi in forbidden_intervals(self.geom, k, p.dur[j], self.booked, self.h):
+            key = (k, p.dur[j])
+            if key not in self._forbidden:
+                self._forbidden[key] = forbidden_intervals(self.geom, k, p.dur[j], self.booked,
+                                                           self.h)
+            for lo, hi in self._forbidden[key]:
                 lefts.append(lo - p.off[j])
                 rights.append(hi - p.off[j])
         return lefts, rights
+
+    def _energy(self, p: Piece) -> float:
+        """Energy of a chain: its legs, one take-off and one landing [J]."""
+        return sum(p.energy) + self.drone.takeoff_j + self.drone.landing_j
 
     def _soc_at(self, opt: Option, D: float) -> float:
         if opt.phi is None:
@@ -444,11 +459,11 @@ class AirspaceBruteForce:
     def _candidates(self, ks: Sequence[int], opt: Option, end: int) -> list[tuple[float, Piece]]:
         """Departures of the chain from ``opt`` worth trying (module docstring)."""
         out = []
-        for p in self._pieces(ks, opt.lo, opt.hi):
-            if not p.feasible:
+        for p in self._pieces(tuple(ks)):
+            if not p.feasible or p.b < opt.lo or p.a > opt.hi:
                 continue
             lo, hi = max(opt.lo, p.a), min(opt.hi, p.b)
-            need = self.reserve + sum(p.energy) / self.cap - SOC_SLACK
+            need = self.reserve + self._energy(p) / self.cap - SOC_SLACK
             if opt.phi is None:
                 if opt.soc < need:
                     continue
@@ -507,7 +522,7 @@ class AirspaceBruteForce:
         return self.best
 
     def _ground(self, station: int, opts: list[Option], used: int,
-                history: list[tuple[list[int], float, float | None]]) -> None:
+                history: list[Step]) -> None:
         if used >= self.max_legs:
             return
         lo = min((o.lo for o in opts), default=math.inf)
@@ -528,27 +543,27 @@ class AirspaceBruteForce:
                     arrive = D + p.total_s
                     if arrive + self.to_dst[end] >= self.best.arrival_s:
                         continue
-                    soc = self._soc_at(opt, D) - sum(p.energy) / self.cap
+                    soc = self._soc_at(opt, D) - self._energy(p) / self.cap
                     target = self._soc_at(opt, D) if history else None
-                    step = [*history, (list(ks), D, target)]
+                    step = [*history, (list(ks), D, target, p)]
                     if end == self.dst:
                         self._record(step, arrive)
                     else:
                         self._ground(end, self._stop_options(end, arrive, soc),
                                      used + len(ks), step)
 
-    def _record(self, steps: list[tuple[list[int], float, float | None]], arrive: float) -> None:
+    def _record(self, steps: list[Step], arrive: float) -> None:
         seg = self.net.segments
         route = [self.src]
         stops: dict[int, float] = {}
         departures: dict[int, float] = {}
         flights = []
-        for i, (ks, D, target) in enumerate(steps):
+        for i, (ks, D, target, p) in enumerate(steps):
             pos = len(route) - 1
             departures[pos] = D
             if i:
                 stops[pos] = target if target is not None else self.full
-            off, dur, _, _ = self._chain_at(ks, D)
+            off, dur = p.off, p.dur
             for j, k in enumerate(ks):
                 route.append(int(seg.dst[k]))
                 flights.append((k, D + off[j], D + off[j] + dur[j]))
