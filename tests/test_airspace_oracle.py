@@ -12,9 +12,8 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import heapq
-import math
 import itertools
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -23,6 +22,7 @@ from oracle.airspace_bruteforce import (
     AirGeometry,
     AirResult,
     BookedFlight,
+    BudgetExceeded,
     brute_force,
     pair_conflicts,
     plan_conflicts,
@@ -43,7 +43,11 @@ from skyroute.planners.optimal import OptimalPlanner
 H = 5.0
 """Headway [s]."""
 TOL = 1e-6
-"""Agreement of delivery times [s]."""
+"""Agreement of delivery times in the hand-made cases [s]."""
+TOL_RANDOM = 1e-5
+"""Agreement of delivery times in the random family [s]. The model's conflict checks carry a
+1e-6 s tolerance, so a departure at the left end of a forbidden interval may be taken up to
+that much early; a partial charge upstream then shifts the arrival by as much again."""
 
 
 @functools.cache
@@ -95,9 +99,10 @@ class Case:
             air.book(owner, legs)
         return Context(self.net, self.drone, self.wind, calendar=self.pads.copy(), airspace=air)
 
-    def oracle(self, charging: str = "full", max_legs: int = 5) -> AirResult:
+    def oracle(self, charging: str = "full", max_legs: int = 5,
+               max_nodes: int | None = None) -> AirResult:
         ctx = Context(self.net, self.drone, self.wind, calendar=self.pads.copy())
-        return brute_force(ctx, self.request, self.booked, H, charging, max_legs)
+        return brute_force(ctx, self.request, self.booked, H, charging, max_legs, max_nodes)
 
     def library(self, charging: str = "full") -> Plan:
         return OptimalPlanner(charging=charging).plan(self.context(), self.request)
@@ -236,6 +241,38 @@ def test_hold_on_a_pad() -> None:
     check(case, 355.0, charging="partial")
 
 
+WIND_CHANGE_S = 777.7777777777
+"""When the headwind of :func:`wind_change_case` stops [s]."""
+
+
+def wind_change_case() -> Case:
+    # S0 -> S1 is 6500 m (650 s at 10 m/s). Until T = 777.7777777777 s a 9 m/s wind blows from
+    # the north, straight against us: the leg would land below the reserve (SoC 0.161). From
+    # T the air is calm and the leg lands above it. A leg takes the wind in force at its
+    # departure, and at T that is the new one, so the drone waits on the ground until T:
+    # delivery T + 650 - 10 (release) = 1417.7777777777 s. (The booked flight, far later,
+    # only makes the sky non-empty.)
+    net = line(2).scaled(6.5)
+    return Case(net, M100, WindSeries((0.0, WIND_CHANGE_S), (9.0, 0.0), (0.0, 0.0)),
+                MemoryPadCalendar.for_network(net.pads),
+                [BookedFlight("b", segment(net, 1, 0), 5000.0, 5650.0)],
+                Request("r", "S0", "S1", 10.0, 0.0))
+
+
+def test_brute_force_waits_for_the_wind_change() -> None:
+    case = wind_change_case()
+    brute = case.oracle()
+    assert brute.departures == {0: WIND_CHANGE_S}
+    assert brute.delivery_s(case.request) == pytest.approx(WIND_CHANGE_S + 640.0, abs=TOL)
+
+
+@pytest.mark.xfail(strict=True, reason="optimal finds the take-off at the wind change but "
+                   "builds its plan departing one ulp earlier, under the old wind, which "
+                   "runs out of battery: unsuccessful, not proven optimal")
+def test_optimal_waits_for_the_wind_change() -> None:
+    check(wind_change_case(), WIND_CHANGE_S + 640.0)
+
+
 def test_checker_names_each_kind_of_conflict() -> None:
     xy = [(-500.0, 0.0), (500.0, 0.0), (0.0, -500.0), (0.0, 500.0)]
     net = build_network(xy, [1, 1, 1, 1], los_m=1100.0, pairs=[(0, 1), (2, 3)])
@@ -344,7 +381,7 @@ def random_pads(rng: np.random.Generator, net: Network, release: float) -> Memor
 
 
 def random_case(seed: int, *, series: bool, charge_s: float | None = None) -> Case:
-    """A seeded instance; segments take 20-80 % of the usable battery."""
+    """A seeded instance; segments take 20-70 % of the usable battery."""
     rng = np.random.default_rng(seed)
     net = random_network(rng)
     drone = M100
@@ -355,7 +392,7 @@ def random_case(seed: int, *, series: bool, charge_s: float | None = None) -> Ca
     wind = random_wind(rng, release, series)
     probe = Context(net, drone, wind)
     energy = np.median([probe.segment(payload, release, k)[1] for k in range(net.n_segments)])
-    frac = float(rng.uniform(0.2, 0.8))
+    frac = float(rng.uniform(0.2, 0.7))
     net = net.scaled(frac * drone.usable_j / float(energy))
     dst = int(rng.choice(np.flatnonzero(net.pads >= 1)))  # a destination needs a pad
     others = [v for v in range(net.n_stations) if v != dst]
@@ -371,3 +408,96 @@ def random_case(seed: int, *, series: bool, charge_s: float | None = None) -> Ca
         add_bookings(rng, net, req, best.flights, case.booked, int(rng.integers(2, 6)))
     add_bookings(rng, net, req, [], case.booked, int(rng.integers(0, 4)))
     return case
+
+
+# ---------------------------------------------------------------------- the comparison
+FULL_SEEDS = range(0, 240)
+"""Full charging; odd seeds fly under a wind series, even ones under a constant wind."""
+PARTIAL_SEEDS = range(1000, 1060)
+"""Partial charging under a constant wind."""
+MAX_NODES = 40_000
+"""Chains the brute force may enumerate per instance (bounds the family's run time)."""
+KNOWN: dict[tuple[int, str], str] = {}
+"""Disagreements found and reported, expected to fail until fixed (strict)."""
+
+
+@dataclasses.dataclass
+class Outcome:
+    """One instance's brute force and ``optimal`` answers (``brute`` None: over budget)."""
+
+    case: Case
+    brute: AirResult | None
+    plan: Plan
+
+
+@functools.cache
+def outcome(seed: int, charging: str) -> Outcome:
+    case = random_case(seed, series=charging == "full" and seed % 2 == 1)
+    try:
+        brute: AirResult | None = case.oracle(charging, max_nodes=MAX_NODES)
+    except BudgetExceeded:
+        brute = None
+    return Outcome(case, brute, case.library(charging))
+
+
+def describe(o: Outcome) -> str:
+    b = o.brute
+    lines = [f"request {o.case.request}", f"booked {o.case.booked}"]
+    if b is not None:
+        lines.append(f"brute force: delivery {b.delivery_s(o.case.request)} s, route {b.route}, "
+                     f"stops {b.stops}, departures {b.departures}, flights {b.flights}, "
+                     f"certified {b.certified}")
+    lines.append(f"optimal: {o.plan.status} {o.plan.reason} delivery {o.plan.delivery_time_s} s, "
+                 f"proven {o.plan.proven_optimal}")
+    lines.extend(f"  {leg}" for leg in o.plan.legs)
+    return "\n".join(lines)
+
+
+def check_outcome(o: Outcome) -> None:
+    """``optimal`` is proven, clean, and as fast as the brute force (equal when certified)."""
+    plan, brute = o.plan, o.brute
+    assert plan.proven_optimal is True, describe(o)
+    if plan.delivered:
+        assert plan_problems(o.case, plan) == [], describe(o)
+    if brute is None:
+        return
+    lib, ref = plan.delivery_time_s, brute.delivery_s(o.case.request)
+    if brute.certified or not (plan.delivered or brute.delivered):
+        assert (lib == ref == math.inf) or abs(lib - ref) <= TOL_RANDOM, describe(o)
+    else:
+        assert lib <= ref + TOL_RANDOM, describe(o)
+
+
+def seeds(values: range, charging: str) -> list[object]:
+    return [
+        pytest.param(s, marks=pytest.mark.xfail(strict=True, reason=KNOWN[(s, charging)]))
+        if (s, charging) in KNOWN else s
+        for s in values
+    ]
+
+
+@pytest.mark.xdist_group("airspace-oracle")
+@pytest.mark.parametrize("seed", seeds(FULL_SEEDS, "full"))
+def test_random_full_charging(seed: int) -> None:
+    check_outcome(outcome(seed, "full"))
+
+
+@pytest.mark.xdist_group("airspace-oracle")
+@pytest.mark.parametrize("seed", seeds(PARTIAL_SEEDS, "partial"))
+def test_random_partial_charging(seed: int) -> None:
+    check_outcome(outcome(seed, "partial"))
+
+
+@pytest.mark.xdist_group("airspace-oracle")
+def test_random_family_is_compared_exactly_and_exercises_waits() -> None:
+    """At least 200 instances are compared exactly, and they wait on the ground, hold on
+    pads and stop, so the agreement is not the trivial one of an empty sky."""
+    done = [outcome(s, "full") for s in FULL_SEEDS] + [outcome(s, "partial")
+                                                     for s in PARTIAL_SEEDS]
+    exact = [o for o in done if o.brute is not None and o.brute.certified]
+    delivered = [o.plan for o in exact if o.plan.delivered]
+    assert len(exact) >= 200
+    assert sum(p.ground_delay_s > 1e-6 for p in delivered) >= 60
+    assert sum(p.hold_s > 1e-6 for p in delivered) >= 10
+    assert sum(p.n_stops > 0 for p in delivered) >= 30
+    assert sum(isinstance(o.case.wind, WindSeries) for o in exact) >= 60

@@ -217,6 +217,10 @@ def plan_conflicts(net: Network, flights: Sequence[Any], booked: Sequence[Booked
 
 
 # ---------------------------------------------------------------------- the search
+class BudgetExceeded(RuntimeError):
+    """The enumeration was stopped by its node budget (a count, not a clock)."""
+
+
 Step = tuple[list[int], float, "float | None", "Piece"]
 """One chain of a plan: its segments, departure, the SoC charged to before it, its piece."""
 
@@ -294,7 +298,9 @@ class AirspaceBruteForce:
     """
 
     def __init__(self, ctx: Context, request: Any, booked: Sequence[BookedFlight],
-                 headway_s: float = 5.0, charging: str = "full", max_legs: int = 5) -> None:
+                 headway_s: float = 5.0, charging: str = "full", max_legs: int = 5,
+                 max_nodes: int | None = None) -> None:
+        self.max_nodes = max_nodes
         self.ctx, self.req, self.booked, self.h = ctx, request, list(booked), headway_s
         self.net = ctx.network
         self.geom = AirGeometry(self.net)
@@ -320,8 +326,8 @@ class AirspaceBruteForce:
         self.out: list[list[int]] = [[] for _ in range(self.net.n_stations)]
         for k in range(self.net.n_segments):
             self.out[int(self.net.segments.src[k])].append(k)
-        self.min_dur = self._min_durations()
-        self.to_dst = self._dijkstra_to_dst()
+        self.min_dur, self.min_en = self._least_prices()
+        self.to_dst = self._to_dst(self.min_dur)
         self.best = AirResult(math.inf)
         self.nodes = 0
 
@@ -334,16 +340,19 @@ class AirspaceBruteForce:
             hit = self._prices[key] = (d, e, ok)
         return hit
 
-    def _min_durations(self) -> list[float]:
-        times = [-1e+18, *self.switches]
-        out = []
+    def _least_prices(self) -> tuple[list[float], list[float]]:
+        """Least time and cruise energy of every segment over the wind states (inf when no
+        state lets it be flown)."""
+        times = [-1e18, *self.switches]
+        dur, en = [], []
         for k in range(self.net.n_segments):
-            ds = [self._price(t, k) for t in times]
-            feas = [d for d, _, ok in ds if ok]
-            out.append(min(feas) if feas else math.inf)
-        return out
+            ok = [(d, e) for d, e, feas in (self._price(t, k) for t in times) if feas]
+            dur.append(min((d for d, _ in ok), default=math.inf))
+            en.append(min((e for _, e in ok), default=math.inf))
+        return dur, en
 
-    def _dijkstra_to_dst(self) -> list[float]:
+    def _to_dst(self, weight: Sequence[float]) -> list[float]:
+        """Least total ``weight`` of a walk from every station to the destination."""
         dist = [math.inf] * self.net.n_stations
         dist[self.dst] = 0.0
         heap = [(0.0, self.dst)]
@@ -353,18 +362,15 @@ class AirspaceBruteForce:
             if d0 > dist[v]:
                 continue
             for k in range(self.net.n_segments):
-                if int(seg.dst[k]) == v:
-                    u = int(seg.src[k])
-                    nd = d0 + self.min_dur[k]
-                    if nd < dist[u]:
-                        dist[u] = nd
-                        heapq.heappush(heap, (nd, u))
+                if int(seg.dst[k]) == v and d0 + weight[k] < dist[int(seg.src[k])]:
+                    dist[int(seg.src[k])] = d0 + weight[k]
+                    heapq.heappush(heap, (d0 + weight[k], int(seg.src[k])))
         return dist
 
-    def longer_bound(self) -> float:
-        """A lower bound on the arrival of any walk of more than ``max_legs`` legs: its first
-        ``max_legs + 1`` legs (never through the destination, where a walk ends) and then at
-        least the least flight time to the destination, from the release."""
+    def _longer_walks(self, weight: Sequence[float]) -> float:
+        """Least ``weight`` of a walk of more than ``max_legs`` legs: its first
+        ``max_legs + 1`` legs (never through the destination, where a walk ends), then at
+        least the least weight to the destination."""
         best = {self.src: 0.0}
         for _ in range(self.max_legs + 1):
             nxt: dict[int, float] = {}
@@ -373,10 +379,29 @@ class AirspaceBruteForce:
                     continue
                 for k in self.out[u]:
                     v = int(self.net.segments.dst[k])
-                    nxt[v] = min(nxt.get(v, math.inf), t + self.min_dur[k])
+                    nxt[v] = min(nxt.get(v, math.inf), t + weight[k])
             best = nxt
-        tail = [t + self.to_dst[v] for v, t in best.items()]
-        return self.req.release_s + min(tail, default=math.inf)
+        tail = self._to_dst(weight)
+        return min((t + tail[v] for v, t in best.items()), default=math.inf)
+
+    def longer_bound(self) -> float:
+        """No walk of more than ``max_legs`` legs arrives before this [s].
+
+        Its flight time is at least the least over such walks; with linear charging (full
+        time ``F``) it also charges at least ``E / C - (1 - reserve)`` of the battery (it
+        lands with SoC >= reserve after drawing ``E``, one take-off and one landing at least),
+        which takes ``F`` times as long, so the flight time plus ``F E / C`` minus
+        ``F (1 - reserve)`` bounds it too.
+        """
+        bound = self._longer_walks(self.min_dur)
+        charging = self.drone.charging
+        if isinstance(charging, LinearCharging):
+            rate = charging.full_charge_s / self.cap
+            weight = [d + rate * e for d, e in zip(self.min_dur, self.min_en, strict=True)]
+            ends = rate * (self.drone.takeoff_j + self.drone.landing_j)
+            bound = max(bound, self._longer_walks(weight) + ends
+                        - charging.full_charge_s * (1.0 - self.reserve))
+        return self.req.release_s + bound
 
     # ------------------------------------------------------------------ chains
     def _pieces(self, ks: tuple[int, ...]) -> list[Piece]:
@@ -463,14 +488,15 @@ class AirspaceBruteForce:
             if not p.feasible or p.b < opt.lo or p.a > opt.hi:
                 continue
             lo, hi = max(opt.lo, p.a), min(opt.hi, p.b)
-            need = self.reserve + self._energy(p) / self.cap - SOC_SLACK
+            need = self.reserve + self._energy(p) / self.cap
             if opt.phi is None:
-                if opt.soc < need:
+                if opt.soc < need - SOC_SLACK:
                     continue
             else:
-                if need > 1.0:
+                # Charge to the exact need: the slack absorbs rounding, it buys no time.
+                if need > 1.0 + SOC_SLACK:
                     continue
-                lo = max(lo, opt.phi + self.F * need)
+                lo = max(lo, opt.phi + self.F * min(need, 1.0))
             if lo > hi:
                 continue
             lefts, rights = self._ends(ks, p)
@@ -530,6 +556,8 @@ class AirspaceBruteForce:
         while stack:
             ks = stack.pop()
             self.nodes += 1
+            if self.max_nodes is not None and self.nodes > self.max_nodes:
+                raise BudgetExceeded(f"more than {self.max_nodes} chains enumerated")
             end = int(self.net.segments.dst[ks[-1]])
             flown = sum(self.min_dur[k] for k in ks)
             if lo + flown + self.to_dst[end] >= self.best.arrival_s:
@@ -571,6 +599,14 @@ class AirspaceBruteForce:
 
 
 def brute_force(ctx: Context, request: Any, booked: Sequence[BookedFlight],
-                headway_s: float = 5.0, charging: str = "full", max_legs: int = 5) -> AirResult:
-    """The earliest delivery of ``request`` clear of ``booked`` (see the module docstring)."""
-    return AirspaceBruteForce(ctx, request, booked, headway_s, charging, max_legs).run()
+                headway_s: float = 5.0, charging: str = "full", max_legs: int = 5,
+                max_nodes: int | None = None) -> AirResult:
+    """The earliest delivery of ``request`` clear of ``booked`` (see the module docstring).
+
+    Raises
+    ------
+    BudgetExceeded
+        When more than ``max_nodes`` chains would be enumerated.
+    """
+    return AirspaceBruteForce(ctx, request, booked, headway_s, charging, max_legs,
+                              max_nodes).run()
