@@ -298,7 +298,7 @@ def random_network(rng: np.random.Generator) -> Network:
         if (pads >= 1).sum() < 2:
             continue
         try:
-            net = build_network(xy, pads.tolist(), los_m=float(rng.uniform(0.8, 1.3)) * half,
+            net = build_network(xy, pads.tolist(), los_m=float(rng.uniform(0.9, 1.8)) * half,
                                 altitudes=rng.uniform(20.0, 60.0, n).round(1).tolist())
         except Exception:  # stations closer than the minimum spacing: draw again
             continue
@@ -311,7 +311,7 @@ def random_wind(rng: np.random.Generator, release: float, series: bool) -> Wind:
     if not series:
         return ConstantWind(speed, from_deg)
     rows = int(rng.integers(2, 5))
-    times = [release - 10.0, *sorted(rng.uniform(release + 20.0, release + 1500.0, rows - 1))]
+    times = [release - 10.0, *sorted(rng.uniform(release + 20.0, release + 1500.0, rows - 1).tolist())]
     return WindSeries(tuple(times), tuple(rng.uniform(0.0, 7.0, rows).tolist()),
                       tuple(rng.uniform(0.0, 360.0, rows).tolist()))
 
@@ -338,9 +338,10 @@ def add_bookings(rng: np.random.Generator, net: Network, req: Request,
             kb = reverse[(geom.dst[k], geom.src[k])] if kind == 0 else k
             db = d * float(rng.uniform(0.6, 1.6))
             legs = [(kb, t0 + slack, t0 + slack + db)]
-        elif kind == 2:  # over a crossing or a station of the route
+        elif kind == 2:  # over a crossing (preferred) or a station of the route, near us
             k, t0, d = passes[int(rng.integers(len(passes)))]
-            points = geom.fractions(k)
+            points = geom.crossings[k] if geom.crossings[k] and rng.random() < 0.75 else (
+                geom.fractions(k))
             pid, f = points[int(rng.integers(len(points)))]
             others = [kb for kb in range(net.n_segments) if kb != k
                       and any(p == pid for p, _ in geom.fractions(kb))]
@@ -349,7 +350,7 @@ def add_bookings(rng: np.random.Generator, net: Network, req: Request,
             kb = others[int(rng.integers(len(others)))]
             fb = dict(geom.fractions(kb))[pid]
             db = float(net.length_m[kb]) / float(rng.uniform(6.0, 14.0))
-            start = t0 + f * d - fb * db + float(rng.uniform(-20.0, 20.0)) + slack * 0.1
+            start = t0 + f * d - fb * db + float(rng.uniform(-9.0, 9.0))
             legs = [(kb, start, start + db)]
         else:  # anywhere, perhaps continuing on a second segment
             kb = int(rng.integers(net.n_segments))
@@ -362,7 +363,7 @@ def add_bookings(rng: np.random.Generator, net: Network, req: Request,
                 k2 = nxt[int(rng.integers(len(nxt)))]
                 d2 = float(net.length_m[k2]) / float(rng.uniform(6.0, 14.0))
                 legs.append((k2, start + db, start + db + d2))
-        new = [BookedFlight(f"b{i}", *leg) for leg in legs]
+        new = [BookedFlight(f"b{i}", kb, float(t0), float(t1)) for kb, t0, t1 in legs]
         if all(not pair_conflicts(geom, a.segment, a.depart_s, a.arrive_s, b.segment,
                                   b.depart_s, b.arrive_s, H + 0.01) for a in new for b in booked):
             booked.extend(new)
