@@ -311,7 +311,8 @@ def random_wind(rng: np.random.Generator, release: float, series: bool) -> Wind:
     if not series:
         return ConstantWind(speed, from_deg)
     rows = int(rng.integers(2, 5))
-    times = [release - 10.0, *sorted(rng.uniform(release + 20.0, release + 1500.0, rows - 1).tolist())]
+    changes = sorted(rng.uniform(release + 20.0, release + 1500.0, rows - 1).tolist())
+    times = [release - 10.0, *changes]
     return WindSeries(tuple(times), tuple(rng.uniform(0.0, 7.0, rows).tolist()),
                       tuple(rng.uniform(0.0, 360.0, rows).tolist()))
 
