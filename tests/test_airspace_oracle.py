@@ -239,6 +239,45 @@ def test_hold_on_a_pad() -> None:
     assert stop.depart_s == pytest.approx(255.0, abs=TOL)
     assert stop.hold_s > 0.0
     check(case, 355.0, charging="partial")
+    # The pad also reserved over [250, 400): a hold until 255 s no longer fits the gap
+    # [120, 250), and the next gap gives off at about 408 s; flying through after a ground
+    # delay to 255 s (S0 passed 5 s after the booked flight, S1 at 355 s) lands at 455 s.
+    pads.reserve(1, 0, 250.0, 400.0, "other")
+    check(dataclasses.replace(case, pads=pads), 455.0)
+
+
+def test_partial_charge_fills_the_pad_gap_before_a_busy_pad() -> None:
+    # Line S0 - S1 - S2 - S3, 4000 m legs (400 s), each drawing e = 43.09 % of the battery
+    # with its take-off and landing (from the segment's energy). S1's pad is reserved from
+    # 700 s, S2's until 3000 s; a booked flight long after makes the sky non-empty.
+    # Best partial plan: land at S1 at 400 s with 1 - e, charge until the reservation at 700 s
+    # (S = 1 - e + 300 / 2400), fly to S2 (land at 1100 s with S - e), wait until 3000 s and
+    # charge to the reserve plus e: c = 2400 (0.2 + e - (S - e)); deliver at 3000 + c + 400
+    # = 4282.61 s. Leaving S1 as soon as the battery allows (S = 0.2 + e) is 151.6 s slower
+    # (the whole second charge then waits for S2's pad), charging to full takes until S1's pad
+    # is free after 10000 s.
+    net = line(4).scaled(4.0)
+    ctx = Context(net, M100, ConstantWind())
+    cap = M100.capacity_j
+    e = (ctx.segment(0.0, 0.0, segment(net, 0, 1))[1] + M100.takeoff_j + M100.landing_j) / cap
+    assert e == pytest.approx(0.4309, abs=1e-4)
+    leave_s1 = 1.0 - e + 300.0 / 2400.0
+    expected = 3000.0 + 2400.0 * (0.2 + e - (leave_s1 - e)) + 400.0
+    pads = MemoryPadCalendar.for_network(net.pads)
+    pads.reserve(1, 0, 700.0, 10_000.0, "other")
+    pads.reserve(2, 0, 0.0, 3000.0, "other")
+    case = Case(net, M100, ConstantWind(), pads,
+                [BookedFlight("b", segment(net, 3, 2), 20_000.0, 20_400.0)],
+                Request("r", "S0", "S3", 0.0, 0.0))
+    brute = case.oracle("partial")
+    assert brute.delivery_s(case.request) == pytest.approx(expected, abs=TOL)
+    assert brute.departures[1] == pytest.approx(700.0, abs=TOL)
+    plan = case.library("partial")
+    assert plan.proven_optimal is True
+    # optimal leaves S1 1e-6 s before the reservation (the checks' tolerance), so a
+    # microsecond less charge there: allowed by TOL_RANDOM.
+    assert plan.delivery_time_s == pytest.approx(expected, abs=TOL_RANDOM)
+    assert plan_problems(case, plan) == []
 
 
 WIND_CHANGE_S = 777.7777777777
