@@ -39,15 +39,20 @@ departure ``D`` the drone charges during any hold too, so it leaves with
 over ``[g0, D)`` whatever the charge). The future after the next stop depends only on the
 gap used there, its start ``g0' = max(D + d, gs)`` and ``phi' = g0' - F (S(D) - E / C)``,
 both better smaller. For ``D + d <= gs`` ``g0'`` is constant and ``phi'`` non-increasing in
-``D``: the largest safe ``D <= gs - d`` (``gs - d`` itself or the left end of a forbidden
-interval) is best; for ``D + d >= gs`` both are non-decreasing: the earliest safe
+``D``: the largest safe ``D <= min(gs - d, g1)`` (that bound itself or the left end of a
+forbidden interval) is best; for ``D + d >= gs`` both are non-decreasing: the earliest safe
 ``D >= gs - d`` is best. With the battery threshold ``D >= phi + F (reserve + E / C)`` and the
 destination's earliest safe ``D`` this is a finite candidate set containing an optimum.
 
-Longer walks: a plan of more than ``max_legs`` legs arrives no earlier than the release plus
-the least flight time of any ``max_legs + 1`` legs from the source (least over wind states);
-when the brute force's answer is within that bound it is the optimum over all walks
-(:attr:`AirResult.certified`).
+Candidates are checked against the conflict rules themselves (:func:`pair_conflicts`, with a
+1e-7 s tolerance for the rounding of interval ends), not only against the forbidden intervals
+(:func:`forbidden_intervals`, the docs' formulas) that produced them.
+
+Longer walks: a plan of more than ``max_legs`` legs flies at least the least flight time of
+``max_legs + 1`` legs from the source and then on to the destination (least over the wind
+states); with linear charging it also charges at least what its energy beyond the usable
+battery needs (:meth:`AirspaceBruteForce.longer_bound`). When the brute force's answer is
+within that bound it is the optimum over all walks (:attr:`AirResult.certified`).
 """
 
 from __future__ import annotations
