@@ -38,6 +38,7 @@ from skyroute.model.pads import MemoryPadCalendar
 from skyroute.model.plan import Flight, Plan
 from skyroute.model.request import Request
 from skyroute.model.wind import ConstantWind, Wind, WindSeries
+from skyroute.planners import get_planner, planner_names
 from skyroute.planners.optimal import OptimalPlanner
 
 H = 5.0
@@ -542,3 +543,18 @@ def test_random_family_is_compared_exactly_and_exercises_waits() -> None:
     assert sum(p.hold_s > 1e-6 for p in delivered) >= 10
     assert sum(p.n_stops > 0 for p in delivered) >= 30
     assert sum(isinstance(o.case.wind, WindSeries) for o in exact) >= 60
+
+
+@pytest.mark.xdist_group("airspace-oracle")
+@pytest.mark.parametrize("seed", list(FULL_SEEDS)[::10])
+def test_every_planner_keeps_clear_and_optimal_is_fastest(seed: int) -> None:
+    """The seed's planners keep their routes and wait on the ground until the air is free:
+    their plans meet nothing booked either, and none delivers sooner than ``optimal``."""
+    o = outcome(seed, "full")
+    for name in planner_names():
+        plan = get_planner(name).plan(o.case.context(), o.case.request)
+        if not plan.delivered:
+            continue
+        assert plan_problems(o.case, plan) == [], (name, describe(o))
+        assert o.plan.delivered, (name, describe(o))
+        assert o.plan.delivery_time_s <= plan.delivery_time_s + TOL_RANDOM, (name, describe(o))
