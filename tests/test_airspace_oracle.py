@@ -313,6 +313,37 @@ def test_optimal_waits_for_the_wind_change() -> None:
     check(wind_change_case(), WIND_CHANGE_S + 640.0)
 
 
+HOLD_UNTIL_S = 3753.8027345132455
+"""When the headwind of :func:`hold_for_wind_case` stops [s]."""
+
+
+def hold_for_wind_case() -> Case:
+    # S0 (0, 0) - S1 (0, 1000) - S2 (0, 7500), only those two links. S0 -> S1 is 100 s and
+    # cheap even against the 9 m/s north wind; S1 -> S2 (6500 m, 650 s) lands below the
+    # reserve until the calm at T = 3753.8027345132455 s. So: off at the release (10 s), S1 at
+    # 110 s, a charge of under a minute (QUICK), hold on the pad until T, land at T + 650:
+    # delivery T + 640 s.
+    net = build_network([(0.0, 0.0), (0.0, 1000.0), (0.0, 7500.0)], [1, 1, 1], los_m=6600.0,
+                        pairs=[(0, 1), (1, 2)])
+    return Case(net, QUICK, WindSeries((0.0, HOLD_UNTIL_S), (9.0, 0.0), (0.0, 0.0)),
+                MemoryPadCalendar.for_network(net.pads),
+                [BookedFlight("b", segment(net, 2, 1), 90_000.0, 90_650.0)],
+                Request("r", "S0", "S2", 10.0, 0.0))
+
+
+def test_brute_force_holds_for_the_wind_change() -> None:
+    case = hold_for_wind_case()
+    brute = case.oracle()
+    assert brute.departures == {0: 10.0, 1: HOLD_UNTIL_S}
+    assert brute.delivery_s(case.request) == pytest.approx(HOLD_UNTIL_S + 640.0, abs=TOL)
+
+
+@pytest.mark.xfail(strict=True, reason="as for the ground delay: the hold ends one ulp before "
+                   "the wind change, under the old wind: battery depletion")
+def test_optimal_holds_for_the_wind_change() -> None:
+    check(hold_for_wind_case(), HOLD_UNTIL_S + 640.0)
+
+
 def test_checker_names_each_kind_of_conflict() -> None:
     xy = [(-500.0, 0.0), (500.0, 0.0), (0.0, -500.0), (0.0, 500.0)]
     net = build_network(xy, [1, 1, 1, 1], los_m=1100.0, pairs=[(0, 1), (2, 3)])
