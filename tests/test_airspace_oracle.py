@@ -2,10 +2,14 @@
 
 The brute force and the conflict checker (``tests/oracle/airspace_bruteforce.py``) are written
 from docs/model.md ("Airspace: booked flights never meet") alone. Hand-made cases have answers
-worked out by hand below; the randomized family draws seeded tiny networks, busy pads, booked
-flights (some head-on on the obvious route, some crossing it) and constant or changing winds,
-and asks that ``optimal``'s delivery time equals the brute force's to 1e-6 s (or both find no
-delivery) and that its plan meets no booked flight and no reserved pad.
+worked out by hand in their comments. The randomized family draws seeded networks of 4-7
+stations, busy pads, booked flights (rounds of head-on, same-direction, crossing and station
+flights timed against the best plan around the flights booked so far, and some at random) and
+constant or changing winds, and asks that ``optimal``'s plan is proven, meets no booked flight
+and no reserved pad, and delivers as soon as the brute force (to ``TOL_RANDOM``; exactly
+equal when the brute force certifies that no longer walk can do better, else no later), or
+both find no delivery. The seed's planners' plans are checked against the same rules.
+The brute force's enumeration is bounded by a count of chains (``MAX_NODES``), not a clock.
 """
 
 from __future__ import annotations
