@@ -18,7 +18,7 @@ import dataclasses
 import functools
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import pytest
@@ -297,17 +297,16 @@ def wind_change_case() -> Case:
     # delivery T + 650 - 10 (release) = 1417.7777777777 s. (The booked flight, far later,
     # only makes the sky non-empty.)
     net = line(2).scaled(6.5)
-    return Case(net, M100, WindSeries((0.0, WIND_CHANGE_S), (9.0, 0.0), (0.0, 0.0)),
-                MemoryPadCalendar.for_network(net.pads),
-                [BookedFlight("b", segment(net, 1, 0), 5000.0, 5650.0)],
-                Request("r", "S0", "S1", 10.0, 0.0))
+    return headwind_until(net, M100, WIND_CHANGE_S, "S1",
+                          BookedFlight("b", segment(net, 1, 0), 5000.0, 5650.0))
 
 
-def test_brute_force_waits_for_the_wind_change() -> None:
-    case = wind_change_case()
-    brute = case.oracle()
-    assert brute.departures == {0: WIND_CHANGE_S}
-    assert brute.delivery_s(case.request) == pytest.approx(WIND_CHANGE_S + 640.0, abs=TOL)
+def headwind_until(net: Network, drone: DroneSpec, change_s: float, destination: str,
+                   booked: BookedFlight) -> Case:
+    """A 9 m/s wind from the north until ``change_s``, calm after; release 10 s from S0."""
+    return Case(net, drone, WindSeries((0.0, change_s), (9.0, 0.0), (0.0, 0.0)),
+                MemoryPadCalendar.for_network(net.pads), [booked],
+                Request("r", "S0", destination, 10.0, 0.0))
 
 
 @pytest.mark.xfail(strict=True, reason="optimal finds the take-off at the wind change but "
@@ -329,17 +328,21 @@ def hold_for_wind_case() -> Case:
     # delivery T + 640 s.
     net = build_network([(0.0, 0.0), (0.0, 1000.0), (0.0, 7500.0)], [1, 1, 1], los_m=6600.0,
                         pairs=[(0, 1), (1, 2)])
-    return Case(net, QUICK, WindSeries((0.0, HOLD_UNTIL_S), (9.0, 0.0), (0.0, 0.0)),
-                MemoryPadCalendar.for_network(net.pads),
-                [BookedFlight("b", segment(net, 2, 1), 90_000.0, 90_650.0)],
-                Request("r", "S0", "S2", 10.0, 0.0))
+    return headwind_until(net, QUICK, HOLD_UNTIL_S, "S2",
+                          BookedFlight("b", segment(net, 2, 1), 90_000.0, 90_650.0))
 
 
-def test_brute_force_holds_for_the_wind_change() -> None:
-    case = hold_for_wind_case()
+@pytest.mark.parametrize(("make", "change_s", "departures"), [
+    (wind_change_case, WIND_CHANGE_S, {0: WIND_CHANGE_S}),
+    (hold_for_wind_case, HOLD_UNTIL_S, {0: 10.0, 1: HOLD_UNTIL_S}),
+])
+def test_brute_force_waits_for_the_wind_change(
+    make: Callable[[], Case], change_s: float, departures: dict[int, float]
+) -> None:
+    case = make()
     brute = case.oracle()
-    assert brute.departures == {0: 10.0, 1: HOLD_UNTIL_S}
-    assert brute.delivery_s(case.request) == pytest.approx(HOLD_UNTIL_S + 640.0, abs=TOL)
+    assert brute.departures == departures
+    assert brute.delivery_s(case.request) == pytest.approx(change_s + 640.0, abs=TOL)
 
 
 @pytest.mark.xfail(strict=True, reason="as for the ground delay: the hold ends one ulp before "
