@@ -309,10 +309,8 @@ def headwind_until(net: Network, drone: DroneSpec, change_s: float, destination:
                 Request("r", "S0", destination, 10.0, 0.0))
 
 
-@pytest.mark.xfail(strict=True, reason="optimal finds the take-off at the wind change but "
-                   "builds its plan departing one ulp earlier, under the old wind, which "
-                   "runs out of battery: unsuccessful, not proven optimal")
 def test_optimal_waits_for_the_wind_change() -> None:
+    """Once a plan rebuilt its take-off one ulp before the change, under the old wind."""
     check(wind_change_case(), WIND_CHANGE_S + 640.0)
 
 
@@ -345,9 +343,8 @@ def test_brute_force_waits_for_the_wind_change(
     assert brute.delivery_s(case.request) == pytest.approx(change_s + 640.0, abs=TOL)
 
 
-@pytest.mark.xfail(strict=True, reason="as for the ground delay: the hold ends one ulp before "
-                   "the wind change, under the old wind: battery depletion")
 def test_optimal_holds_for_the_wind_change() -> None:
+    """Once the hold ended one ulp before the wind change, under the old wind."""
     check(hold_for_wind_case(), HOLD_UNTIL_S + 640.0)
 
 
