@@ -78,9 +78,10 @@ def get_planner(name: str, **options: Any) -> Planner:
 
 def warm_up() -> None:
     """Compile, or load from the on-disk cache, every compiled kernel the planners use."""
-    from skyroute.planners import _optimal_numba
+    from skyroute.planners import _exhaustive_numba, _optimal_numba
 
     _optimal_numba.warm_up()
+    _exhaustive_numba.warm_up()
 
 
 __all__ = ["ALL_PAIRS_PLANNERS", "Planner", "get_planner", "planner_names", "warm_up"]

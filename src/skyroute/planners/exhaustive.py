@@ -4,16 +4,24 @@ Yen's algorithm (scipy.sparse.csgraph.yen) lists the k shortest loopless paths b
 length over the segments a full battery can fly; along each fixed path the stops are chosen
 optimally (charge-to-full at a stop, fly through otherwise) by a Pareto label search over
 (time, state of charge, landed); the fastest delivered plan is kept (the seed uses k = 100).
+
+Requests with the same endpoints, payload and wind state share one Yen search (memoised in
+the context, see :func:`_paths`). Under a constant wind with linear charging and landed waits
+(the experiment's case) the stop choice of all paths runs compiled in one call
+(:mod:`skyroute.planners._exhaustive_numba`) and only the chosen path is evaluated; it makes
+the choice of the Python search below, which evaluates every path, bit for bit.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.sparse.csgraph import yen
 
+from skyroute.model.charging import LinearCharging
 from skyroute.model.evaluate import (
     SOC_TOLERANCE,
     Context,
@@ -24,7 +32,10 @@ from skyroute.model.evaluate import (
 )
 from skyroute.model.plan import Plan
 from skyroute.model.request import Request, validate_request
-from skyroute.planners.base import flyable, timed_planner
+from skyroute.model.wind import ConstantWind
+from skyroute.planners import _exhaustive_numba as _kernels
+from skyroute.planners._pad_kernels import flatten
+from skyroute.planners.base import IntArray, flyable, timed_planner
 
 # A label on a fixed path: (time, soc, landed, stop positions taken so far).
 Label = tuple[float, float, bool, tuple[int, ...]]
@@ -83,16 +94,17 @@ def k_shortest_paths(
     ctx: Context, weights: NDArray[np.float64], src: int, dst: int, k: int
 ) -> list[list[int]]:
     """Yen's k shortest loopless paths on the finite-weight segments, shortest first."""
-    net = ctx.network
-    mat = net.matrix(weights)
-    dist, pred = yen(mat, src, dst, k, directed=True, return_predecessors=True)
-    paths = []
-    for row in range(len(dist)):
-        p = [dst]
-        while p[-1] != src:
-            p.append(int(pred[row, p[-1]]))
-        paths.append(p[::-1])
-    return paths
+    nodes, ptr = _yen(ctx, weights, src, dst, k)
+    return [[int(v) for v in nodes[ptr[i] : ptr[i + 1]]] for i in range(len(ptr) - 1)]
+
+
+def _yen(
+    ctx: Context, weights: NDArray[np.float64], src: int, dst: int, k: int
+) -> tuple[IntArray, IntArray]:
+    """:func:`k_shortest_paths` as flat arrays: path ``i`` is ``nodes[ptr[i]:ptr[i + 1]]``."""
+    mat = ctx.network.matrix(weights)
+    _, pred = yen(mat, src, dst, k, directed=True, return_predecessors=True)
+    return _kernels.paths_from_predecessors(np.asarray(pred, dtype=np.int64), src, dst)
 
 
 @timed_planner
@@ -117,29 +129,102 @@ class ExhaustivePlanner:
 
     def plan(self, ctx: Context, request: Request) -> Plan:
         """Plan a request (see the module docstring)."""
-        net = ctx.network
-        src, dst = validate_request(request, net, ctx.drone)
-        ok = flyable(ctx, request.payload_kg, request.release_s)
-        w = np.where(ok, net.length_m, np.inf)
-        paths = k_shortest_paths(ctx, w, src, dst, self.k)
-        if not paths:
+        src, dst = validate_request(request, ctx.network, ctx.drone)
+        nodes, ptr = _paths(ctx, request, src, dst, self.k)
+        n_paths = len(ptr) - 1
+        if not n_paths:
             return unsuccessful(
                 request, self.name, "no route: no path of flyable segments reaches the destination"
             )
         best: Plan | None = None
-        full = ctx.drone.charging.full_soc
-        for path in paths:
-            taken = best_stops(ctx, request, path)
-            if taken is None:
-                continue
-            plan = evaluate(ctx, request, path, dict.fromkeys(taken, full), planner=self.name)
-            if plan.delivered and (best is None or plan.delivery_time_s < best.delivery_time_s):
-                best = plan
+        chosen = _compiled_choice(ctx, request, nodes, ptr)
+        if chosen is not None and chosen[0] >= 0:
+            index, taken = chosen
+            best = self._evaluate(ctx, request, nodes[ptr[index] : ptr[index + 1]], taken)
+        if chosen is None or (best is not None and not best.delivered):
+            best = None  # the Python search: every path's stops, every path evaluated
+            for i in range(n_paths):
+                path = nodes[ptr[i] : ptr[i + 1]]
+                stops = best_stops(ctx, request, [int(v) for v in path])
+                if stops is None:
+                    continue
+                plan = self._evaluate(ctx, request, path, stops)
+                if plan.delivered and (best is None or plan.delivery_time_s < best.delivery_time_s):
+                    best = plan
         if best is None:
             return unsuccessful(
                 request,
                 self.name,
-                f"no route: none of the {len(paths)} shortest paths can be flown with any "
+                f"no route: none of the {n_paths} shortest paths can be flown with any "
                 "choice of stops (battery or pads)",
             )
         return best
+
+    def _evaluate(
+        self, ctx: Context, request: Request, path: IntArray, stops: Sequence[int]
+    ) -> Plan:
+        full = ctx.drone.charging.full_soc
+        route = [int(v) for v in path]
+        return evaluate(ctx, request, route, dict.fromkeys(stops, full), planner=self.name)
+
+
+def _paths(
+    ctx: Context, request: Request, src: int, dst: int, k: int
+) -> tuple[IntArray, IntArray]:
+    """Yen's paths of a request as flat arrays (path ``i``: ``nodes[ptr[i]:ptr[i + 1]]``).
+
+    Memoised in the context: with the network, drone and wind of the context fixed, the
+    segments Yen may use (those a full battery flies, :func:`flyable`) depend only on the
+    payload and the wind state at the release time, so requests with the same endpoints,
+    payload and wind state share one search.
+    """
+    key = ("exhaustive-paths", k, src, dst, float(request.payload_kg),
+           ctx.wind.state_at(request.release_s))
+
+    def compute() -> tuple[IntArray, IntArray]:
+        ok = flyable(ctx, request.payload_kg, request.release_s)
+        return _yen(ctx, np.where(ok, ctx.network.length_m, np.inf), src, dst, k)
+
+    found: tuple[IntArray, IntArray] = ctx.memo(key, compute)
+    return found
+
+
+def _compiled_choice(
+    ctx: Context, request: Request, nodes: IntArray, ptr: IntArray
+) -> tuple[int, list[int]] | None:
+    """The compiled stop choice over every path: ``(path index or -1, stop positions)``.
+
+    ``None`` where the compiled search does not apply (a wind that changes, non-linear
+    charging, a hovering wait); the Python search then runs.
+    """
+    drone = ctx.drone
+    if (
+        not isinstance(ctx.wind, ConstantWind)
+        or not isinstance(drone.charging, LinearCharging)
+        or ctx.hover_while_waiting
+    ):
+        return None
+    prices = ctx.prices(request.payload_kg, request.release_s)
+    seg = ctx.network.segments
+    consts = np.array(
+        [
+            float(request.release_s),
+            drone.takeoff_j,
+            drone.landing_j,
+            drone.capacity_j,
+            drone.reserve_fraction,
+            drone.charging.full_soc,
+            drone.charging.full_charge_s,
+            SOC_TOLERANCE,
+        ]
+    )
+    pad_base, iv_ptr, iv_start, iv_end = flatten(ctx.pads)
+    pool = 4096
+    while True:
+        index, taken = _kernels.best_path(
+            nodes, ptr, seg.indptr, seg.dst, prices.time_s, prices.energy_j, prices.feasible,
+            consts, pad_base, iv_ptr, iv_start, iv_end, pool,
+        )
+        if index != -2:
+            return int(index), [int(p) for p in taken]
+        pool *= 4
