@@ -250,11 +250,12 @@ def make_drone(name: str, energy_model: str | None) -> Any:
 
 
 def planning_bar() -> Progress:
-    """A transient bar of planned requests on stderr, drawn on a terminal only."""
+    """A transient bar of planned requests on stderr, drawn on a terminal only; it shows its
+    task's description (the stage of the work)."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     return Progress(
-        TextColumn("planning"),
+        TextColumn("{task.description}"),
         BarColumn(),
         TextColumn("{task.completed}/{task.total}"),
         TimeElapsedColumn(),

@@ -123,7 +123,7 @@ def batch_cmd(
     prepare_kernels()  # compile or load the kernels once, before the workers fork
     t0 = time.perf_counter()
     with planning_bar() as bar:
-        task = bar.add_task("plan", total=len(requests))
+        task = bar.add_task("planning", total=len(requests))
 
         def tick(done: int, total: int) -> None:
             bar.update(task, completed=done, total=total)

@@ -17,6 +17,9 @@ from skyroute.model.bounds import (
     MAX_WIND_SPEED_MPS,
 )
 
+QUICK_REQUESTS = 200
+"""Requests of ``--quick``."""
+
 
 def _scales(text: str | None) -> tuple[float, ...] | None:
     if text is None:
@@ -44,6 +47,19 @@ def _scales(text: str | None) -> tuple[float, ...] | None:
     help="Settings to start from: 'paper' (distance scale 10, reserve 0, scale-sensitivity "
     "runs) or 'paper-x50' (the seed's factor 50 read literally, catalogue reserve). See the "
     "README's main-job section.",
+)
+@click.option(
+    "--quick",
+    is_flag=True,
+    help="A first look: 200 requests and no sensitivity runs (explicit --requests and "
+    "--sensitivity-scales still apply).",
+)
+@click.option(
+    "--workers",
+    type=click.IntRange(1, 256),
+    default=None,
+    help="Processes planning side by side (each planner of each run is one task; the "
+    "results do not depend on this) [default: the cores available].",
 )
 @click.option(
     "--requests",
@@ -157,6 +173,8 @@ def _scales(text: str | None) -> tuple[float, ...] | None:
 )
 def experiment_cmd(
     preset: str,
+    quick: bool,
+    workers: int | None,
     n_requests: int | None,
     seed: int | None,
     planner_list: str | None,
@@ -181,13 +199,15 @@ def experiment_cmd(
 ) -> None:
     """Run the seed's experiment: every planner on the same request stream.
 
-    Progress goes to stderr: a bar on a terminal, otherwise one line per planner and per
-    sensitivity scale.
+    Progress goes to stderr: one bar over the whole job on a terminal, naming the stage
+    (the runs and planners at work, then the figures and report), otherwise one line per
+    planner and run.
     """
     import dataclasses
     import time
 
     from skyroute.model.drones import get_drone
+    from skyroute.planners.batch import available_workers
     from skyroute.simulation.experiment import preset_config, run_experiment
     from skyroute.simulation.outputs import write_outputs
     from skyroute.simulation.report import TABLE_HEADER, summarise, table_rows
@@ -216,6 +236,10 @@ def experiment_cmd(
         "network": network_path,
         "energy_model": energy_model,
     }
+    if quick:
+        changes["requests"] = QUICK_REQUESTS if n_requests is None else n_requests
+        if sensitivity_scales is None:
+            changes["sensitivity_scales"] = ()
     if planner_list is not None:
         changes["planners"] = tuple(n.strip() for n in planner_list.split(",") if n.strip())
     if wind_sweep:
@@ -232,10 +256,10 @@ def experiment_cmd(
     t0 = time.perf_counter()
     terminal = sys.stderr.isatty()
     with planning_bar() as bar:
-        task = bar.add_task("plan", total=config.requests * len(config.planners))
+        task = bar.add_task("planning", total=None)
 
-        def tick(done: int, total: int) -> None:
-            bar.update(task, completed=done, total=total)
+        def tick(done: int, total: int, stage: str) -> None:
+            bar.update(task, completed=done, total=total, description=f"planning: {stage}")
 
         def line(text: str) -> None:
             if terminal:
@@ -243,8 +267,11 @@ def experiment_cmd(
             else:
                 click.echo(text, err=True)
 
-        result = run_experiment(config, progress=tick, log=line)
-    paths = write_outputs(result, out_dir, overwrite=overwrite)
+        result = run_experiment(
+            config, progress=tick, log=line, workers=workers or available_workers()
+        )
+        bar.update(task, description="writing figures and report.md")
+        paths = write_outputs(result, out_dir, overwrite=overwrite)
     from rich.console import Console
     from rich.table import Table
 

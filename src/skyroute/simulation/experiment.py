@@ -28,11 +28,12 @@ from skyroute.model.drones import DroneSpec, load_drone
 from skyroute.model.network import Network
 from skyroute.model.plan import Plan
 from skyroute.model.request import Request
-from skyroute.model.wind import ConstantWind, Wind
-from skyroute.planners import get_planner, planner_names, warm_up
+from skyroute.model.wind import ConstantWind
+from skyroute.planners import planner_names, warm_up
 from skyroute.simulation.conflicts import DEFAULT_HEADWAY_S
+from skyroute.simulation.jobs import JobProgress, Simulation, run_simulations
 from skyroute.simulation.sensitivity import ScaleOutcome, scale_outcome
-from skyroute.simulation.simulator import Background, Progress, simulate
+from skyroute.simulation.simulator import Background
 from skyroute.simulation.workload import generate_requests
 
 SWEEP_DIRECTIONS_DEG = (0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0)
@@ -306,7 +307,8 @@ class ExperimentResult:
     intermediate_nodes
         Request id -> intermediate nodes on the shortest path by length.
     wall_s
-        Wall time of the simulation [s].
+        Wall time of the planning [s] (of the main run and the sensitivity runs together:
+        their planners run as tasks side by side).
     sensitivity
         The runs at the configured sensitivity scales.
     """
@@ -382,43 +384,71 @@ def intermediate_nodes(network: Network, requests: Sequence[Request]) -> dict[st
 
 def run_experiment(
     config: ExperimentConfig,
-    progress: Progress | None = None,
+    progress: JobProgress | None = None,
     log: Callable[[str], None] | None = None,
+    workers: int = 1,
 ) -> ExperimentResult:
-    """Simulate every planner over the configured request stream, then the sensitivity runs.
+    """Simulate every planner over the configured request stream, and the sensitivity runs.
 
     Parameters
     ----------
     config
         The settings.
     progress
-        Called as ``progress(done, total)`` after every planned request of the main run.
+        Called as ``progress(done, total, stage)`` as requests are planned, over the main run
+        and the sensitivity runs together (``stage`` names the runs and planners at work).
     log
-        Called with one line of text when a planner has finished the main run and when a
+        Called with one line of text when a planner has finished a run and when a
         sensitivity scale has finished (for progress shown without a terminal).
+    workers
+        Processes to plan on: the planners of the main run and of the sensitivity runs are
+        independent tasks (:mod:`skyroute.simulation.jobs`); the results do not depend on
+        this number.
     """
-    result = _simulate(config, progress, log)
     n = min(config.sensitivity_requests, config.requests)
-    for scale in config.sensitivity_scales:
-        sub = dataclasses.replace(
-            config, distance_scale=scale, requests=n, sensitivity_scales=()
+    configs = [config] + [
+        dataclasses.replace(config, distance_scale=scale, requests=n, sensitivity_scales=())
+        for scale in config.sensitivity_scales
+    ]
+    inputs = [_inputs(c) for c in configs]
+    sims = [
+        Simulation(
+            f"x{c.distance_scale:g}",
+            k > 0,
+            network,
+            drone,
+            requests,
+            winds,
+            Background(c.background_utilisation, bg_seed),
+            tuple(c.planners),
+            {"exhaustive": {"k": c.exhaustive_k}},
         )
-        t0 = time.perf_counter()
-        run = _simulate(sub, None, None)
-        result.sensitivity.append(
+        for k, (c, (network, drone, requests, winds, bg_seed)) in enumerate(
+            zip(configs, inputs, strict=True)
+        )
+    ]
+    warm_up()  # compile or load the kernels now, so no planner's first request pays for it
+    t0 = time.perf_counter()
+    plans = run_simulations(sims, workers, progress, log)
+    wall = time.perf_counter() - t0
+    results = [
+        ExperimentResult(
+            c, network, drone, requests, winds, p, intermediate_nodes(network, requests), wall
+        )
+        for c, (network, drone, requests, winds, _), p in zip(configs, inputs, plans, strict=True)
+    ]
+    main = results[0]
+    for scale, run in zip(config.sensitivity_scales, results[1:], strict=True):
+        main.sensitivity.append(
             scale_outcome(scale, run.plans, run.intermediate_nodes, run.drone.capacity_j)
         )
-        if log is not None:
-            log(
-                f"scale x{scale:g}: {n} requests, {len(config.planners)} planners "
-                f"in {time.perf_counter() - t0:.1f} s"
-            )
-    return result
+    return main
 
 
-def _simulate(
-    config: ExperimentConfig, progress: Progress | None, log: Callable[[str], None] | None
-) -> ExperimentResult:
+def _inputs(
+    config: ExperimentConfig,
+) -> tuple[Network, DroneSpec, list[Request], dict[str, ConstantWind], int]:
+    """A run's network, drone, request stream, wind per request and background seed."""
     network = config.flown_network()
     drone = config.drone_spec()
     # Independent random streams for the requests, the background traffic and the winds.
@@ -436,41 +466,7 @@ def _simulate(
     else:
         one = ConstantWind(config.wind_speed_mps, config.wind_from_deg)
         winds = dict.fromkeys((r.id for r in requests), one)
-    planners = {}
-    for name in config.planners:
-        options: dict[str, Any] = {"k": config.exhaustive_k} if name == "exhaustive" else {}
-        planners[name] = get_planner(name, **options)
-    wind_of: Callable[[Request], Wind] = lambda r: winds[r.id]  # noqa: E731
-    warm_up()  # compile or load the kernels now, so no planner's first request pays for it
-    t0 = time.perf_counter()
-    names = list(planners)
-    lap = [t0]
-
-    def tick(done: int, total: int) -> None:
-        if progress is not None:
-            progress(done, total)
-        if log is not None and done % len(requests) == 0:
-            k = done // len(requests)
-            now = time.perf_counter()
-            log(
-                f"planned {len(requests)} requests with {names[k - 1]} in {now - lap[0]:.1f} s "
-                f"({k}/{len(names)} planners)"
-            )
-            lap[0] = now
-
-    plans = simulate(
-        network,
-        drone,
-        wind_of,
-        requests,
-        planners,
-        background=Background(config.background_utilisation, bg_seed),
-        progress=tick,
-    )
-    wall = time.perf_counter() - t0
-    return ExperimentResult(
-        config, network, drone, requests, winds, plans, intermediate_nodes(network, requests), wall
-    )
+    return network, drone, requests, winds, bg_seed
 
 
 def results_csv(result: ExperimentResult) -> str:

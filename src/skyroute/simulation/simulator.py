@@ -98,12 +98,14 @@ def simulate(
     done = 0
     # One context per wind and planner; contexts of the same wind share their price cache.
     first: dict[int, Context] = {}
+    # One (costly) protocol check for the whole stream rather than one per request.
+    wind_of: Callable[[Request], Wind] = (lambda _: wind) if isinstance(wind, Wind) else wind
     for name, planner in planners.items():
         calendar = base.copy()
         contexts: dict[int, Context] = {}
         plans: list[Plan] = []
         for req in order:
-            w = wind if isinstance(wind, Wind) else wind(req)
+            w = wind_of(req)
             ctx = contexts.get(id(w))
             if ctx is None:
                 shared = first.get(id(w))
