@@ -2,7 +2,7 @@
 
 Timings are wall-clock on a shared machine: medians over repeated calls, and speed-ups are
 ratios measured in the same run. ``--quick`` runs smaller cases. Suites: network, planners,
-optimal, table, osm, sweep, service.
+optimal, table, osm, sweep, service, experiment.
 """
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ import argparse
 import platform
 import time
 
+import bench_experiment
 import bench_network
 import bench_optimal
 import bench_osm
@@ -21,7 +22,8 @@ import bench_table
 
 SUITES = {"network": bench_network.run, "planners": bench_planners.run,
           "optimal": bench_optimal.run, "table": bench_table.run, "osm": bench_osm.run,
-          "sweep": bench_sweep.run, "service": bench_service.run}
+          "sweep": bench_sweep.run, "service": bench_service.run,
+          "experiment": bench_experiment.run}
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
