@@ -9,7 +9,7 @@ run (the machine is shared: a busy machine stretches the wall times, the ratio i
 the same run). With ``--reference`` each run's ``results.csv`` (compute times left out) and
 scale-sensitivity outcomes are compared with snapshots written by another version::
 
-    python tests/experiment_reference.py --main-job 0 1 /tmp/main-job.json.gz  # older version
+    python tests/experiment_reference.py /tmp/main-job.json.gz --main-job 0 1  # older version
     python bench/bench_experiment.py --seeds 0 1 --reference /tmp/main-job.json.gz
 
 ``run.py experiment`` runs one repetition of seed 0 on 2 and 1 workers (``--quick``: the

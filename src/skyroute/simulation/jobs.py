@@ -118,7 +118,8 @@ def run_simulations(
     progress
         Called as planned requests accumulate (see :data:`JobProgress`).
     log
-        Called with one line when a task has finished.
+        Called with one line when a task has finished (its wall and CPU time), and when every
+        planner of a sensitivity run has.
     """
     if workers < 1:
         raise ValidationError(f"workers: got {workers}, expected an integer >= 1")
@@ -141,7 +142,7 @@ def run_simulations(
             stage = ", ".join(label(r) for r in sorted(running)) or "planning"
             progress(sum(done), total, stage)
 
-    def finished(t: int, plans: list[Plan]) -> None:
+    def finished(t: int, plans: list[Plan], cpu_s: float) -> None:
         results[t] = plans
         start = running.pop(t)
         report(t, len(plans))
@@ -150,7 +151,7 @@ def run_simulations(
         now = time.perf_counter()
         log(
             f"planned {len(plans)} requests with {label(t)} in {now - start:.1f} s "
-            f"({len(results)}/{len(tasks)} runs of a planner)"
+            f"({cpu_s:.1f} s CPU; {len(results)}/{len(tasks)} runs of a planner)"
         )
         i = tasks[t][0]
         started[i] = min(started.get(i, start), start)
@@ -165,7 +166,9 @@ def run_simulations(
     if workers == 1 or "fork" not in multiprocessing.get_all_start_methods():
         for t, (i, name) in enumerate(tasks):
             running[t] = time.perf_counter()
-            finished(t, plan_task(sims[i], name, _every(TICK_EVERY, partial(report, t))))
+            cpu0 = time.process_time()
+            plans = plan_task(sims[i], name, _every(TICK_EVERY, partial(report, t)))
+            finished(t, plans, time.process_time() - cpu0)
     else:
         order = sorted(
             range(len(tasks)),
@@ -195,7 +198,7 @@ def _fork_pool(
     workers: int,
     running: dict[int, float],
     report: Callable[[int, int], None],
-    finished: Callable[[int, list[Plan]], None],
+    finished: Callable[[int, list[Plan], float], None],
 ) -> None:
     """Run ``tasks`` on forked workers, handing out one task at a time in ``order``."""
     mp = multiprocessing.get_context("fork")
@@ -226,7 +229,7 @@ def _fork_pool(
                 if kind == "tick":
                     report(t, payload)
                     continue
-                finished(t, payload)
+                finished(t, *payload)
                 idle.append(conn)
                 busy -= 1
     finally:
@@ -253,7 +256,9 @@ def _work(sims: Sequence[Simulation], tasks: Sequence[tuple[int, str]], conn: Co
             def tick(k: int, t: int = t) -> None:
                 conn.send(("tick", t, k))
 
-            conn.send(("done", t, plan_task(sims[i], name, _every(TICK_EVERY, tick))))
+            cpu0 = time.process_time()
+            plans = plan_task(sims[i], name, _every(TICK_EVERY, tick))
+            conn.send(("done", t, (plans, time.process_time() - cpu0)))
     except EOFError:
         pass
     except BaseException:  # report any failure to the parent, which raises it
