@@ -141,9 +141,9 @@ class Server:
         """Base URL, e.g. ``http://127.0.0.1:PORT``."""
         return f"http://127.0.0.1:{self.port}"
 
-    def start(self, log_path: Path, timeout_s: float = 90.0) -> Server:
-        """Start and wait until ``/v1/health`` answers."""
-        self.port = free_port()
+    def start(self, log_path: Path, timeout_s: float = 90.0, port: int | None = None) -> Server:
+        """Start (on ``port``, or a free one) and wait until ``/v1/health`` answers."""
+        self.port = free_port() if port is None else port
         self.log_path = log_path
         cmd = [
             *SKYROUTE,

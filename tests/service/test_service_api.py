@@ -190,7 +190,8 @@ def test_booking_holds_its_stops_and_cancelling_frees_them(running: Running) -> 
 
 
 def test_a_booking_whose_flight_has_started_is_not_cancelled(running: Running) -> None:
-    started = round(time.time()) - 600.0  # released ten minutes ago: the drone is flying
+    # released half a minute ago (within the release tolerance): the drone is flying
+    started = round(time.time()) - 30.0
     with client(running) as c:
         made = c.post("/v1/bookings", json=body(started))
         assert made.status_code == 201, made.text
@@ -273,6 +274,11 @@ def test_release_time_in_rfc3339_is_the_same_as_release_s(running: Running) -> N
         ({"payload_kg": 50.0}, "payload_kg"),
         ({"payload_kg": -1.0}, "payload_kg"),
         ({"payload_kg": "heavy"}, "payload_kg"),
+        ({"payload_kg": True}, "payload_kg"),
+        ({"payload_kg": "0.5"}, "payload_kg"),
+        ({"release_s": "4102473600"}, "release_s"),
+        ({"release_s": False}, "release_s"),
+        ({"source": 1}, "source"),
         ({"source": "NOPE"}, "source"),
         ({"destination": "NOPE"}, "destination"),
         ({"destination": "S00"}, "destination"),
@@ -297,6 +303,36 @@ def test_bad_bodies_get_422_naming_the_field(
             assert r.status_code == 422, r.text
             assert field in r.text
         assert c.get("/v1/reservations", params={"from_s": window(6)}).json() == []
+
+
+@pytest.mark.parametrize(
+    "booking_id", ["%00", "abc", "..%2F..%2Fetc", "A" * 32, "0" * 33, "%C3%A9" * 16, "x" * 5000]
+)
+def test_ids_no_booking_can_have_get_404(running: Running, booking_id: str) -> None:
+    with client(running) as c:
+        for method in ("GET", "DELETE"):
+            r = c.request(method, f"/v1/bookings/{booking_id}")
+            assert r.status_code == 404, (method, r.text)
+            assert r.json()["detail"].startswith("booking: no booking")
+            assert len(r.content) < 500
+
+
+def test_a_booking_released_in_the_past_gets_422_naming_the_release_and_now(
+    running: Running,
+) -> None:
+    past = round(time.time()) - 3_600.0
+    with client(running) as c:
+        before = time.time()
+        r = c.post("/v1/bookings", json=body(past))
+        after = time.time()
+        assert c.post("/v1/plans", json=body(past)).status_code == 200  # planning is allowed
+    assert r.status_code == 422, r.text
+    (error,) = r.json()["detail"]
+    assert error["loc"] == ["body", "release_s"]
+    assert f"got {past:.3f}" in error["msg"]
+    assert datetime.fromtimestamp(past, UTC).isoformat(timespec="seconds") in error["msg"]
+    now = float(error["msg"].split("earlier than now ")[1].split()[0])
+    assert before - 1 <= now <= after + 1
 
 
 def test_non_finite_numbers_get_422(running: Running) -> None:

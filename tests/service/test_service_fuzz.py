@@ -1,8 +1,10 @@
-"""Schemathesis against the served ``/openapi.json``: no generated request gets a 500.
+"""Schemathesis against the served ``/openapi.json``: no 500, and every answer as documented.
 
 Runs the real ``schemathesis`` command against the real server, bounded (a fixed number of
 examples per operation, a time budget) and seeded so a run is reproducible. Both an operator
-token and an admin token are used, so the admin route is exercised too.
+token and an admin token are used, so the admin route is exercised too. Besides "no server
+error", every answer's status code, content type, headers and body must be the ones the
+document lists for that operation.
 """
 
 from __future__ import annotations
@@ -19,6 +21,13 @@ from .support import auth
 pytestmark = pytest.mark.xdist_group("service-api")
 
 SCHEMATHESIS = Path(sys.executable).parent / "schemathesis"
+CHECKS = (
+    "not_a_server_error",
+    "status_code_conformance",
+    "content_type_conformance",
+    "response_headers_conformance",
+    "response_schema_conformance",
+)
 
 
 @pytest.mark.parametrize("who", ["alpha", "admin"])
@@ -31,7 +40,7 @@ def test_no_generated_request_gets_a_server_error(
         "run",
         f"{running.server.url}/openapi.json",
         "--checks",
-        "not_a_server_error",
+        ",".join(CHECKS),
         "--max-examples",
         "25",
         "--seed",

@@ -88,10 +88,9 @@ def test_database_calendar_plans_like_the_memory_calendar(engine_url: str, grid_
     engine.dispose()
 
 
-def test_postgresql_refuses_an_overlap_in_the_schema(
-    tmp_path: Path, request: pytest.FixtureRequest
-) -> None:
-    engine = make_engine(fresh("postgresql", tmp_path, request))
+def test_the_schema_refuses_an_overlap(engine_url: str) -> None:
+    """PostgreSQL's exclusion constraint, SQLite's triggers: no writer can commit an overlap."""
+    engine = make_engine(engine_url)
     upgrade(engine)
     insert = text(
         "INSERT INTO reservations (station, pad, start_s, end_s, cancelled) "
@@ -109,6 +108,19 @@ def test_postgresql_refuses_an_overlap_in_the_schema(
     for a, b in [(T0 + 50, T0 + 60), (T0 - 10, T0 + 0.000001), (T0 + 100.2499999, T0 + 101)]:
         with pytest.raises(exc.IntegrityError, match="reservations_no_overlap"):
             add(a, b)
+    # nor by moving or reviving a row
+    moves = [
+        "UPDATE reservations SET cancelled = false WHERE cancelled",
+        f"UPDATE reservations SET start_s = {T0 + 90} WHERE start_s = {T0 + 100.25}",
+        "UPDATE reservations SET pad = 0 WHERE pad = 1",
+    ]
+    for sql in moves:
+        with (
+            pytest.raises(exc.IntegrityError, match="reservations_no_overlap"),
+            engine.begin() as conn,
+        ):
+            conn.execute(text(sql))
+    assert overlap_count(engine_url) == 0
     engine.dispose()
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import os
+import sys
 
 import click
 
@@ -82,6 +82,41 @@ def require_service() -> None:
     help="GeoJSON outlines (buildings, coastline) drawn under the map at /.",
 )
 @click.option(
+    "--max-body-bytes",
+    type=click.IntRange(1, 1 << 30),
+    default=1_048_576,
+    show_default=True,
+    help="Largest request body; a larger one gets 413 before it is read.",
+)
+@click.option(
+    "--read-timeout",
+    type=Finite(0.0, 3600.0, low_open=True),
+    default=30.0,
+    show_default=True,
+    help="Seconds a request head or body may pause before the request is dropped (408).",
+)
+@click.option(
+    "--idle-timeout",
+    type=Finite(0.0, 3600.0, low_open=True),
+    default=5.0,
+    show_default=True,
+    help="Seconds an idle keep-alive connection stays open.",
+)
+@click.option(
+    "--release-tolerance",
+    type=Finite(0.0, 86_400.0),
+    default=60.0,
+    show_default=True,
+    help="Seconds a booking's release may lie in the past before it is refused (422).",
+)
+@click.option(
+    "--lead-time",
+    type=Finite(0.0, 7 * 86_400.0),
+    default=600.0,
+    show_default=True,
+    help="The map's default release: this many seconds after the page opens.",
+)
+@click.option(
     "--log-level",
     type=click.Choice(["critical", "error", "warning", "info", "debug"]),
     default="info",
@@ -104,16 +139,23 @@ def serve(
     max_attempts: int,
     static_dir: str | None,
     outlines: str | None,
+    max_body_bytes: int,
+    read_timeout: float,
+    idle_timeout: float,
+    release_tolerance: float,
+    lead_time: float,
     log_level: str,
 ) -> None:
-    """Serve the booking API (OpenAPI at /openapi.json, docs at /docs)."""
-    require_service()
-    import uvicorn
+    """Serve the booking API (OpenAPI at /openapi.json, docs at /docs).
 
+    Prints one line when every worker accepts connections.
+    """
+    require_service()
     from skyroute.service.db import open_database
     from skyroute.service.migrate import upgrade
     from skyroute.service.planning import PlanningState
-    from skyroute.service.settings import ENV_VAR, ServiceSettings
+    from skyroute.service.server import serve as run_server
+    from skyroute.service.settings import ServiceSettings
 
     if wind_file is not None and (wind_speed is not None or wind_from is not None):
         raise ValidationError("wind: give --wind-speed/--wind-from or --wind-file, not both")
@@ -131,6 +173,11 @@ def serve(
         max_attempts=max_attempts,
         static_dir=static_dir,
         outlines=outlines,
+        max_body_bytes=max_body_bytes,
+        read_timeout_s=read_timeout,
+        idle_timeout_s=idle_timeout,
+        release_tolerance_s=release_tolerance,
+        lead_time_s=lead_time,
     )
     if outlines is not None:
         from skyroute.cli.plan import read_outlines
@@ -145,15 +192,10 @@ def serve(
     engine = open_database(settings.db_url, settings.busy_timeout_s)
     upgrade(engine)
     engine.dispose()
-    os.environ[ENV_VAR] = settings.to_json()
-    click.echo(
-        f"skyroute: serving on http://{host}:{port} ({workers} worker(s), {settings.dialect})"
-    )
-    uvicorn.run(
-        "skyroute.service.app:app_from_env",
-        factory=True,
-        host=host,
-        port=port,
-        workers=workers,
-        log_level=log_level,
-    )
+    click.echo(f"skyroute: starting on http://{host}:{port} ({settings.dialect})")
+
+    def ready() -> None:
+        click.echo(f"skyroute: ready on http://{host}:{port} ({workers} worker(s))")
+        sys.stdout.flush()
+
+    run_server(settings, host, port, workers, log_level, ready)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import time
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from functools import partial
 from typing import Any
 
 from fastapi import APIRouter, FastAPI
@@ -23,7 +24,8 @@ from skyroute import __version__
 from skyroute.service import errors
 from skyroute.service.background import fill_background
 from skyroute.service.db import dialect_name, make_engine
-from skyroute.service.deps import ServiceState
+from skyroute.service.deps import ServiceState, principal_of
+from skyroute.service.guard import RequestGuard
 from skyroute.service.migrate import upgrade
 from skyroute.service.planning import PlanningState
 from skyroute.service.routes import (
@@ -40,31 +42,50 @@ from skyroute.service.settings import ServiceSettings
 API_PREFIX = "/v1"
 
 
-def create_app(settings: ServiceSettings | None = None, *, migrate: bool = True) -> FastAPI:
+def prepare(settings: ServiceSettings) -> PlanningState:
+    """Everything done once per server rather than once per worker.
+
+    Migrates the schema, fills the background traffic, loads the network, drone and wind and
+    compiles the planners' kernels (by planning one request). Called before the workers fork,
+    so they share the loaded state and start at once.
+    """
+    engine = make_engine(settings.db_url, settings.busy_timeout_s)
+    try:
+        upgrade(engine)
+        planning = PlanningState.from_settings(settings)
+        planning.warm_up()
+        fill_background(
+            engine,
+            sessionmaker(engine),
+            planning.network,
+            settings.background_utilisation,
+            settings.seed,
+            time.time(),
+        )
+    finally:
+        engine.dispose()
+    return planning
+
+
+def create_app(
+    settings: ServiceSettings | None = None, planning: PlanningState | None = None
+) -> FastAPI:
     """A ready app for one worker.
 
     Parameters
     ----------
     settings
         Service settings (None: from the environment, see :meth:`ServiceSettings.from_env`).
-    migrate
-        Bring the schema to the newest revision first (safe with concurrent workers).
+    planning
+        The state :func:`prepare` made (None: prepare it now).
     """
     settings = settings or ServiceSettings.from_env()
-    engine = make_engine(settings.db_url, settings.busy_timeout_s)
-    if migrate:
-        upgrade(engine)
-    sessions = sessionmaker(engine, expire_on_commit=False)
-    planning = PlanningState.from_settings(settings)
-    planning.warm_up()
-    fill_background(
-        engine,
-        sessions,
-        planning.network,
-        settings.background_utilisation,
-        settings.seed,
-        time.time(),
+    if planning is None:
+        planning = prepare(settings)
+    engine = make_engine(
+        settings.db_url, settings.busy_timeout_s, create=False, pool_size=settings.pool_size
     )
+    sessions = sessionmaker(engine, expire_on_commit=False)
     state = ServiceState(settings, engine, sessions, planning, dialect_name(engine))
 
     @asynccontextmanager
@@ -77,9 +98,18 @@ def create_app(settings: ServiceSettings | None = None, *, migrate: bool = True)
         version=__version__,
         summary="Book drone deliveries; recharging pads are never double-booked.",
         lifespan=lifespan,
+        docs_url=None,  # served by routes.page from vendored files, not from a CDN
+        redoc_url=None,
     )
     app.state.service = state
     errors.install(app)
+    app.add_middleware(
+        RequestGuard,
+        authenticate=partial(principal_of, sessions),
+        max_body_bytes=settings.max_body_bytes,
+        read_timeout_s=settings.read_timeout_s,
+        retry_after_s=settings.retry_after_s,
+    )
     api = APIRouter(prefix=API_PREFIX)
     for module in (health, network, plans, bookings, reservations, operators):
         api.include_router(module.router)

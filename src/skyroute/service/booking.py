@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import time
 import uuid
 from collections.abc import Sequence
@@ -65,9 +66,9 @@ class BookingStarted(SkyrouteError):
     def __init__(self, booking_id: str, start_s: float, now_s: float) -> None:
         self.booking_id = booking_id
         self.start_s = start_s
-        when = datetime.fromtimestamp(start_s, UTC).isoformat(timespec="seconds")
         super().__init__(
-            f"booking {booking_id}: its flight started at {when} (release_s {start_s:.0f}), "
+            f"booking {booking_id}: its flight started at {_iso(start_s)} "
+            f"(release_s {start_s:.0f}), "
             f"{now_s - start_s:.0f} s ago; a started flight keeps its pads until it lands and "
             "cannot be cancelled"
         )
@@ -97,6 +98,26 @@ class BookResult:
     timings_ms: dict[str, float]
 
 
+def _iso(t_s: float) -> str:
+    return datetime.fromtimestamp(t_s, UTC).isoformat(timespec="seconds")
+
+
+def check_release(release_s: float, now_s: float, tolerance_s: float) -> None:
+    """Refuse a booking whose drone would have left already.
+
+    Raises
+    ------
+    ValidationError
+        If ``release_s`` is earlier than ``now_s - tolerance_s`` [s since the Unix epoch].
+    """
+    if release_s < now_s - tolerance_s:
+        raise ValidationError(
+            f"release_s: got {release_s:.3f} ({_iso(release_s)}), earlier than now "
+            f"{now_s:.3f} ({_iso(now_s)}) by {now_s - release_s:.0f} s; expected a release "
+            f"no more than {tolerance_s:g} s in the past"
+        )
+
+
 def _conflict_kind(error: sa_exc.DBAPIError) -> str:
     """``"overlap"``, ``"idempotency"``, ``"busy"`` or ``""`` for a database error."""
     orig = error.orig
@@ -106,6 +127,8 @@ def _conflict_kind(error: sa_exc.DBAPIError) -> str:
     if code in ("40001", "40P01"):  # serialization failure, deadlock: retry
         return "busy"
     text = str(orig).lower()
+    if "reservations_no_overlap" in text:  # the SQLite trigger's message
+        return "overlap"
     if "uq_booking_idem" in text or "bookings.idempotency_key" in text:
         return "idempotency"
     if "database is locked" in text or "database is busy" in text:
@@ -164,6 +187,7 @@ def book(
         If every attempt met a concurrent booking or a busy database.
     """
     state.check(order)
+    check_release(order.request.release_s, time.time(), state.settings.release_tolerance_s)
     attempts = state.settings.max_attempts
     last = ""
     spent = dict.fromkeys(("lock", "read", "plan", "write"), 0.0)
@@ -245,6 +269,7 @@ def get_booking(session: Session, operator_id: int, booking_id: str) -> Booking:
     BookingNotFound
         If there is none with that id, or it belongs to another operator.
     """
+    check_booking_id(booking_id)
     booking = session.scalar(
         select(Booking)
         .options(selectinload(Booking.reservations))
@@ -253,6 +278,25 @@ def get_booking(session: Session, operator_id: int, booking_id: str) -> Booking:
     if booking is None:
         raise BookingNotFound(f"booking: no booking {booking_id!r} of yours")
     return booking
+
+
+BOOKING_ID = re.compile(r"[0-9a-f]{32}")
+"""What a booking id looks like (a UUID4 in hex)."""
+
+
+def check_booking_id(booking_id: str) -> None:
+    """Refuse an id no booking can have (NUL bytes, other characters) before any query.
+
+    Raises
+    ------
+    BookingNotFound
+        If ``booking_id`` is not 32 lowercase hex digits.
+    """
+    if BOOKING_ID.fullmatch(booking_id) is None:
+        shown = booking_id if len(booking_id) <= 64 else booking_id[:64] + "..."
+        raise BookingNotFound(
+            f"booking: no booking {shown!r} of yours (ids are 32 hexadecimal digits)"
+        )
 
 
 def list_bookings(

@@ -5,11 +5,14 @@ planners' questions from that snapshot (through a :class:`MemoryPadCalendar`, so
 and the evaluator run unchanged), and turns :meth:`DatabasePadCalendar.reserve` and
 :meth:`~DatabasePadCalendar.release` into rows of the same transaction. Whether the snapshot is
 still true at commit is the database's business: SQLite holds the write lock for the whole
-transaction, PostgreSQL's exclusion constraint refuses an overlap (:mod:`.booking`).
+transaction, PostgreSQL's exclusion constraint refuses an overlap (:mod:`.booking`). A row
+that breaks the calendar's rules (it overlaps another, names a pad the station lacks, or is
+empty) is skipped with a warning in the log: it is no client's doing.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Iterator, Sequence
 
@@ -21,6 +24,8 @@ from skyroute.errors import StationNotFound, ValidationError
 from skyroute.model.network import Network
 from skyroute.model.pads import MemoryPadCalendar, PadCalendar, Reservation
 from skyroute.service.tables import PadReservation
+
+LOG = logging.getLogger("skyroute.service")
 
 
 class DatabasePadCalendar:
@@ -59,7 +64,13 @@ class DatabasePadCalendar:
                 station = network.index(row.station, "reservation station")
             except StationNotFound:  # a station of another network cannot delay this one
                 continue
-            res = self._memory.reserve(station, row.pad, row.start_s, row.end_s, str(row.id))
+            try:
+                res = self._memory.reserve(station, row.pad, row.start_s, row.end_s, str(row.id))
+            except ValidationError as error:
+                # A row no booking could have written (an overlap, a missing pad, an empty
+                # interval) is the database's fault, not the client's: skip it and say so.
+                LOG.warning("reservation row %s skipped: %s", row.id, error)
+                continue
             self._row_of[res.id] = row
 
     def station_count(self) -> int:

@@ -5,15 +5,26 @@ writer) with a busy timeout, and a write transaction starts with ``BEGIN IMMEDIA
 the write lock from its first statement; two bookings therefore never plan against the same
 state. PostgreSQL runs write transactions at READ COMMITTED and relies on the schema's
 exclusion constraint to refuse an overlapping reservation (see :mod:`.booking`).
+
+A server's engine never creates a SQLite file (``create=False``): it opens the file read-write
+only, and before each use of a pooled connection checks that the file it opened is still the
+one at that path. A deleted or moved file therefore makes requests fail (HTTP 503) instead of
+writing into an unlinked file that vanishes when the server stops. PostgreSQL connections have
+a connect timeout and TCP keepalives, so a cut link fails requests within seconds instead of
+holding them.
 """
 
 from __future__ import annotations
 
+import os
+import sqlite3
 from collections.abc import Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Any
 
 from sqlalchemy import Engine, create_engine, event
+from sqlalchemy import exc as sa_exc
 from sqlalchemy.engine import URL, make_url
 from sqlalchemy.orm import Session, sessionmaker
 
@@ -43,12 +54,55 @@ def normalise_url(db_url: str) -> URL:
     raise ValidationError(f"db: got {db_url!r}, expected sqlite:///FILE or postgresql://...")
 
 
-def make_engine(db_url: str, busy_timeout_s: float = 30.0) -> Engine:
-    """An engine for ``db_url`` with the locking rules described in the module docstring."""
+PG_CONNECT_ARGS: dict[str, Any] = {
+    "connect_timeout": 5,
+    "keepalives": 1,
+    "keepalives_idle": 5,
+    "keepalives_interval": 2,
+    "keepalives_count": 2,
+    "tcp_user_timeout": 10_000,
+}
+"""libpq options: a dead server or link is noticed within about 10 s [s, ms for the last]."""
+
+
+def sqlite_path(url: URL) -> Path | None:
+    """The file of a SQLite URL (None for an in-memory database)."""
+    name = url.database
+    if not name or name == ":memory:" or name.startswith("file:"):
+        return None
+    return Path(name).resolve()
+
+
+def make_engine(
+    db_url: str, busy_timeout_s: float = 30.0, *, create: bool = True, pool_size: int = 5
+) -> Engine:
+    """An engine for ``db_url`` with the locking rules described in the module docstring.
+
+    Parameters
+    ----------
+    db_url
+        Database URL.
+    busy_timeout_s
+        How long a SQLite writer waits for the lock [s].
+    create
+        Whether a missing SQLite file may be created (False in server workers).
+    pool_size
+        Connections kept open (PostgreSQL; as many again may be opened under a burst).
+    """
     url = normalise_url(db_url)
     if url.get_backend_name() == "postgresql":
-        return create_engine(url, pool_pre_ping=True, pool_size=5, max_overflow=5)
-    engine = create_engine(url, connect_args={"timeout": busy_timeout_s})
+        return create_engine(
+            url,
+            pool_pre_ping=True,
+            pool_size=pool_size,
+            max_overflow=pool_size,
+            connect_args=PG_CONNECT_ARGS,
+        )
+    path = sqlite_path(url)
+    if create or path is None:
+        engine = create_engine(url, connect_args={"timeout": busy_timeout_s})
+    else:
+        engine = _existing_sqlite(url, path, busy_timeout_s)
     timeout_ms = int(busy_timeout_s * 1000)
 
     @event.listens_for(engine, "connect")
@@ -66,6 +120,35 @@ def make_engine(db_url: str, busy_timeout_s: float = 30.0) -> Engine:
     def _on_begin(conn: Any) -> None:
         write = conn.get_execution_options().get(WRITE, False)
         conn.exec_driver_sql("BEGIN IMMEDIATE" if write else "BEGIN")
+
+    return engine
+
+
+def _existing_sqlite(url: URL, path: Path, busy_timeout_s: float) -> Engine:
+    """A SQLite engine that opens ``path`` only if it exists and notices when it goes away."""
+    uri = path.as_uri() + "?mode=rw"
+
+    def connect() -> sqlite3.Connection:
+        return sqlite3.connect(uri, uri=True, timeout=busy_timeout_s, check_same_thread=False)
+
+    engine = create_engine(url, creator=connect)
+
+    @event.listens_for(engine, "connect")
+    def _remember(_dbapi_conn: Any, record: Any) -> None:
+        try:
+            record.info["inode"] = os.stat(path).st_ino
+        except FileNotFoundError:  # gone already: the first checkout reconnects and fails
+            record.info["inode"] = -1
+
+    @event.listens_for(engine, "checkout")
+    def _still_there(_dbapi_conn: Any, record: Any, _proxy: Any) -> None:
+        try:
+            inode = os.stat(path).st_ino
+        except FileNotFoundError:
+            inode = None
+        if inode != record.info.get("inode"):
+            # The pool reconnects, and the read-write open then fails for a missing file.
+            raise sa_exc.DisconnectionError(f"{path} was deleted or replaced")
 
     return engine
 
@@ -102,7 +185,7 @@ def write_session(factory: sessionmaker[Session]) -> Iterator[Session]:
             raise
 
 
-def open_database(db_url: str, busy_timeout_s: float = 30.0) -> Engine:
+def open_database(db_url: str, busy_timeout_s: float = 30.0, *, create: bool = True) -> Engine:
     """:func:`make_engine`, checked by connecting once.
 
     Raises
@@ -112,7 +195,7 @@ def open_database(db_url: str, busy_timeout_s: float = 30.0) -> Engine:
     """
     from sqlalchemy import exc, text
 
-    engine = make_engine(db_url, busy_timeout_s)
+    engine = make_engine(db_url, busy_timeout_s, create=create)
     try:
         with engine.connect() as conn:
             conn.execute(text("SELECT 1"))

@@ -71,26 +71,40 @@ SessionDep = Annotated[Session, Depends(get_session)]
 _bearer = HTTPBearer(auto_error=False, description="A token from 'skyroute token create'.")
 
 
+def principal_of(sessions: sessionmaker[Session], token: str) -> Principal | None:
+    """The operator of an active token, or None (blocking: one indexed read)."""
+    with read_session(sessions) as session:
+        row = authenticate(session, token)
+        return None if row is None else Principal(row.operator_id, row.operator.name, row.admin)
+
+
 def get_principal(
+    request: Request,
     state: StateDep,
     credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
 ) -> Principal:
-    """The operator named by the ``Authorization: Bearer`` token (401 without a valid one)."""
+    """The operator named by the ``Authorization: Bearer`` token (401 without a valid one).
+
+    The :class:`~skyroute.service.guard.RequestGuard` has usually checked the token already,
+    before the body was read, and left the operator in the request's state.
+    """
+    found = getattr(request.state, "principal", None)
+    if isinstance(found, Principal):
+        return found
     if credentials is None or credentials.scheme.lower() != "bearer":
         raise HTTPException(
             401,
             "missing bearer token (Authorization: Bearer TOKEN)",
             {"WWW-Authenticate": "Bearer"},
         )
-    with read_session(state.sessions) as session:
-        row = authenticate(session, credentials.credentials)
-        if row is None:
-            raise HTTPException(
-                401,
-                "invalid or revoked token",
-                {"WWW-Authenticate": 'Bearer error="invalid_token"'},
-            )
-        return Principal(row.operator_id, row.operator.name, row.admin)
+    principal = principal_of(state.sessions, credentials.credentials)
+    if principal is None:
+        raise HTTPException(
+            401,
+            "invalid or revoked token",
+            {"WWW-Authenticate": 'Bearer error="invalid_token"'},
+        )
+    return principal
 
 
 PrincipalDep = Annotated[Principal, Depends(get_principal)]

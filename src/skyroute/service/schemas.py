@@ -2,7 +2,8 @@
 
 Times are seconds since the Unix epoch (UTC) as floats. A request may give ``release_time``
 (RFC 3339 with an offset, e.g. ``2026-12-15T09:30:00Z``) instead of ``release_s``. The
-schemas check only the JSON shapes; the values are checked by the model's own request
+schemas check only the JSON shapes, strictly (a number is a JSON number, never a boolean or a
+numeric string); the values are checked by the model's own request
 validation (:func:`skyroute.model.request.validate_request`), whose message names the field.
 """
 
@@ -21,18 +22,29 @@ class DeliveryBody(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
 
-    source: str = Field(min_length=1, max_length=200, description="Source station id.")
-    destination: str = Field(min_length=1, max_length=200, description="Destination station id.")
-    payload_kg: float = Field(description="Package mass [kg].", allow_inf_nan=False)
+    source: str = Field(
+        min_length=1, max_length=200, strict=True, description="Source station id."
+    )
+    destination: str = Field(
+        min_length=1, max_length=200, strict=True, description="Destination station id."
+    )
+    payload_kg: float = Field(
+        description="Package mass [kg] (a JSON number: no booleans, no strings).",
+        allow_inf_nan=False,
+        strict=True,
+    )
     release_s: float | None = Field(
         default=None,
-        description="Time the package is ready [s since the Unix epoch, UTC].",
+        description="Time the package is ready [s since the Unix epoch, UTC; a JSON number].",
         allow_inf_nan=False,
+        strict=True,
     )
     release_time: AwareDatetime | None = Field(
         default=None, description="The release time in RFC 3339 (instead of release_s)."
     )
-    planner: str = Field(default="optimal", max_length=50, description="Planner name.")
+    planner: str = Field(
+        default="optimal", max_length=50, strict=True, description="Planner name."
+    )
     charging: Literal["full", "partial"] = Field(
         default="full", description="Charging policy (partial: optimal planner only)."
     )
@@ -92,6 +104,28 @@ class HealthOut(BaseModel):
 
     status: Literal["ok"]
     database: Literal["sqlite", "postgresql"]
+
+
+class HealthDown(BaseModel):
+    """The service is up but a dependency it needs is not."""
+
+    status: Literal["unavailable"]
+    database: Literal["sqlite", "postgresql"]
+    down: list[Literal["database"]] = Field(description="The dependencies that do not answer.")
+    detail: str
+
+
+class ErrorOut(BaseModel):
+    """An error with a message (401, 403, 404, 408, 413)."""
+
+    detail: str
+
+
+class DatabaseDownOut(BaseModel):
+    """503: the database does not answer; retry after ``Retry-After`` seconds."""
+
+    detail: str
+    dependency: Literal["database"]
 
 
 class StationOut(BaseModel):

@@ -55,6 +55,21 @@ class ServiceSettings:
         Directory served under ``/static`` (None: nothing is mounted).
     outlines
         GeoJSON file of outlines (buildings, coastline) the map draws under the network.
+    max_body_bytes
+        Largest request body accepted [bytes]; a larger one gets 413 before it is parsed.
+    read_timeout_s
+        How long a request's head or body may take to arrive [s] (then 408, or the
+        connection is closed).
+    idle_timeout_s
+        How long an idle keep-alive connection is kept open [s].
+    release_tolerance_s
+        How far in the past a booking's release may be [s]; earlier releases get 422.
+    lead_time_s
+        The map's default release: this long after the page is opened [s].
+    retry_after_s
+        ``Retry-After`` of a 503 while the database is unreachable [s].
+    pool_size
+        Database connections each worker keeps open (as many again under a burst).
     """
 
     db_url: str = DEFAULT_DB_URL
@@ -71,13 +86,20 @@ class ServiceSettings:
     busy_timeout_s: float = 30.0
     static_dir: str | None = None
     outlines: str | None = None
+    max_body_bytes: int = 1_048_576
+    read_timeout_s: float = 30.0
+    idle_timeout_s: float = 5.0
+    release_tolerance_s: float = 60.0
+    lead_time_s: float = 600.0
+    retry_after_s: int = 5
+    pool_size: int = 5
 
     def __post_init__(self) -> None:
         if not self.db_url.startswith(("sqlite:", "postgresql:", "postgresql+", "postgres:")):
             raise ValidationError(
                 f"db: got {self.db_url!r}, expected sqlite:///FILE or postgresql://..."
             )
-        for name in ("distance_scale", "busy_timeout_s"):
+        for name in ("distance_scale", "busy_timeout_s", "read_timeout_s", "idle_timeout_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValidationError(f"{name}: got {value!r}, expected a finite number > 0")
@@ -86,6 +108,13 @@ class ServiceSettings:
                 f"background_utilisation: got {self.background_utilisation!r}, "
                 "expected a value in [0, 1)"
             )
+        for name in ("release_tolerance_s", "lead_time_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValidationError(f"{name}: got {value!r}, expected a finite number >= 0")
+        for name in ("max_body_bytes", "retry_after_s", "pool_size"):
+            if getattr(self, name) < 1:
+                raise ValidationError(f"{name}: got {getattr(self, name)!r}, expected >= 1")
         if self.max_attempts < 1:
             raise ValidationError(f"max_attempts: got {self.max_attempts!r}, expected >= 1")
         if self.static_dir is not None and not Path(self.static_dir).is_dir():

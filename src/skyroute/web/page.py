@@ -38,6 +38,7 @@ def map_data(
     capacity_j: float = 0.0,
     max_payload_kg: float = 0.0,
     outlines: dict[str, Any] | None = None,
+    lead_time_s: float = 0.0,
 ) -> dict[str, Any]:
     """Everything the page draws, as JSON-ready values.
 
@@ -54,6 +55,9 @@ def map_data(
         largest payload [kg].
     outlines
         Optional GeoJSON FeatureCollection drawn under everything (buildings, coastline).
+    lead_time_s
+        The release the form starts with: this long after the page opens [s] (a booking
+        released now would have started by the time it is made, and could not be cancelled).
     """
     zones = []
     for zone in network.zones:
@@ -102,6 +106,7 @@ def map_data(
         "planners": list(planners),
         "wind": None if wind is None else {"speed_mps": wind[0], "from_deg": wind[1]},
         "outlines": outlines,
+        "lead_time_s": float(lead_time_s),
     }
 
 

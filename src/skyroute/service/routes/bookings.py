@@ -8,6 +8,7 @@ from fastapi import APIRouter, Header, Query, Response, status
 
 from skyroute.service import booking as ops
 from skyroute.service.deps import PrincipalDep, SessionDep, StateDep
+from skyroute.service.routes import INVALID, NOT_FOUND, answers
 from skyroute.service.schemas import BookingOut, DeliveryBody, ReservationOut
 from skyroute.service.tables import Booking
 
@@ -37,8 +38,19 @@ def booking_out(booking: Booking, operator: str) -> BookingOut:
     status_code=status.HTTP_201_CREATED,
     responses={
         200: {"description": "The booking made earlier with this Idempotency-Key."},
-        422: {"description": "Invalid body, or no plan delivers it (the planner's reason)."},
-        503: {"description": "Concurrent bookings kept taking the pads; retry."},
+        **answers(
+            body=True,
+            extra={
+                422: {
+                    "description": "Invalid body (the field in `loc`), a release in the past, "
+                    "or no plan delivers it (`type: undeliverable`, the planner's `reason`)."
+                },
+                503: {
+                    "description": "The database does not answer, or concurrent bookings "
+                    "kept taking the pads; retry after `Retry-After` seconds."
+                },
+            },
+        ),
     },
 )
 def create_booking(
@@ -63,7 +75,7 @@ def create_booking(
     return booking_out(result.booking, principal.operator)
 
 
-@router.get("/bookings", response_model=list[BookingOut])
+@router.get("/bookings", response_model=list[BookingOut], responses=answers(extra=INVALID))
 def list_bookings(
     session: SessionDep,
     principal: PrincipalDep,
@@ -75,7 +87,9 @@ def list_bookings(
     return [booking_out(b, principal.operator) for b in rows]
 
 
-@router.get("/bookings/{booking_id}", response_model=BookingOut)
+@router.get(
+    "/bookings/{booking_id}", response_model=BookingOut, responses=answers(extra=NOT_FOUND)
+)
 def get_booking(booking_id: str, session: SessionDep, principal: PrincipalDep) -> BookingOut:
     """One of the caller's bookings (404 for another operator's)."""
     return booking_out(
@@ -87,7 +101,7 @@ def get_booking(booking_id: str, session: SessionDep, principal: PrincipalDep) -
     "/bookings/{booking_id}",
     response_model=BookingOut,
     responses={
-        404: {"description": "No booking of the caller has this id."},
+        **answers(extra=NOT_FOUND),
         409: {
             "description": "The booking's flight has started (its release has passed): the "
             "drone still needs its pads, so it is not cancelled. The body names the booking "

@@ -7,12 +7,13 @@ from fastapi import APIRouter
 
 from skyroute.planners import planner_names
 from skyroute.service.deps import PrincipalDep, StateDep
+from skyroute.service.routes import answers
 from skyroute.service.schemas import DroneOut, NetworkOut, StationOut
 
 router = APIRouter(tags=["network"])
 
 
-@router.get("/network", response_model=NetworkOut)
+@router.get("/network", response_model=NetworkOut, responses=answers())
 def network(state: StateDep, _principal: PrincipalDep) -> NetworkOut:
     """The network the service plans on (lengths already scaled by ``distance_scale``)."""
     net = state.planning.network

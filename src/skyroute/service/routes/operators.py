@@ -6,13 +6,14 @@ from fastapi import APIRouter
 from sqlalchemy import func, select
 
 from skyroute.service.deps import AdminDep, SessionDep
+from skyroute.service.routes import FORBIDDEN, answers
 from skyroute.service.schemas import OperatorOut
 from skyroute.service.tables import Booking, Operator, Token
 
 router = APIRouter(tags=["operators"])
 
 
-@router.get("/operators", response_model=list[OperatorOut])
+@router.get("/operators", response_model=list[OperatorOut], responses=answers(extra=FORBIDDEN))
 def operators(session: SessionDep, _admin: AdminDep) -> list[OperatorOut]:
     """Operators by name (admin tokens only; 403 for others)."""
     bookings = (

@@ -2,7 +2,9 @@
 
 The page itself needs no token: it shows the network. Planning, booking and the pad
 timelines call the ``/v1`` API with the token the dispatcher enters once in the page. The
-page's script, styles and the vendored map library are served from ``/assets``.
+page's script, styles and the vendored map library are served from ``/assets``, and so is
+Swagger UI (vendored from the npm package ``swagger-ui-dist``), which ``/docs`` uses: the
+interactive API docs need no network either.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from fastapi import APIRouter
+from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.responses import HTMLResponse
 
 from skyroute.errors import SkyrouteError
@@ -56,5 +59,19 @@ def page(state: StateDep) -> HTMLResponse:
         capacity_j=planning.drone.capacity_j,
         max_payload_kg=planning.drone.max_payload_kg,
         outlines=_outlines(outlines) if outlines else None,
+        lead_time_s=state.settings.lead_time_s,
     )
     return HTMLResponse(render_page(data, mode="service", static_url=ASSETS_URL))
+
+
+@router.get("/docs", response_class=HTMLResponse)
+def docs() -> HTMLResponse:
+    """Swagger UI over ``/openapi.json``, from the vendored files."""
+    vendor = f"{ASSETS_URL}/vendor/swagger-ui"
+    return get_swagger_ui_html(
+        openapi_url="/openapi.json",
+        title="skyroute API",
+        swagger_js_url=f"{vendor}/swagger-ui-bundle.js",
+        swagger_css_url=f"{vendor}/swagger-ui.css",
+        swagger_favicon_url=f"{vendor}/favicon-32x32.png",
+    )

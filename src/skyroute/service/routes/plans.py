@@ -8,12 +8,13 @@ from fastapi import APIRouter
 
 from skyroute.service.calendar import DatabasePadCalendar
 from skyroute.service.deps import PrincipalDep, SessionDep, StateDep
+from skyroute.service.routes import answers
 from skyroute.service.schemas import DeliveryBody
 
 router = APIRouter(tags=["plans"])
 
 
-@router.post("/plans")
+@router.post("/plans", responses=answers(body=True))
 def make_plan(
     body: DeliveryBody, state: StateDep, session: SessionDep, principal: PrincipalDep
 ) -> dict[str, Any]:

@@ -9,12 +9,19 @@ from fastapi import APIRouter, Query
 
 from skyroute.service.booking import query_reservations
 from skyroute.service.deps import PrincipalDep, SessionDep, StateDep
+from skyroute.service.routes import answers
 from skyroute.service.schemas import ReservationView
 
 router = APIRouter(tags=["reservations"])
 
 
-@router.get("/reservations", response_model=list[ReservationView])
+@router.get(
+    "/reservations",
+    response_model=list[ReservationView],
+    responses=answers(
+        extra={422: {"description": "A parameter is invalid, or the station is unknown."}}
+    ),
+)
 def reservations(
     state: StateDep,
     session: SessionDep,

@@ -88,6 +88,33 @@
 
   // ------------------------------------------------------------------ the map
   var map = L.map("map", { zoomSnap: 0.25, attributionControl: false, preferCanvas: false });
+  // Plan stops and flown-over stations are drawn above the station markers (pane 600).
+  map.createPane("stops").style.zIndex = 650;
+
+  // The side panel's width: dragged with the separator, or set with its arrow keys.
+  (function () {
+    var grip = $("panel-resizer");
+    var layout = grip.parentNode;
+    function setWidth(px) {
+      var w = Math.max(320, Math.min(px, window.innerWidth - 240));
+      layout.style.setProperty("--panel-width", w + "px");
+      grip.setAttribute("aria-valuenow", String(Math.round(w)));
+      map.invalidateSize();
+    }
+    function width() { return $("panel").getBoundingClientRect().width; }
+    grip.addEventListener("pointerdown", function (ev) {
+      ev.preventDefault();
+      grip.setPointerCapture(ev.pointerId);
+      function move(e) { setWidth(window.innerWidth - e.clientX); }
+      function up() { grip.removeEventListener("pointermove", move); grip.removeEventListener("pointerup", up); }
+      grip.addEventListener("pointermove", move);
+      grip.addEventListener("pointerup", up);
+    });
+    grip.addEventListener("keydown", function (ev) {
+      if (ev.key === "ArrowLeft") { ev.preventDefault(); setWidth(width() + 40); }
+      if (ev.key === "ArrowRight") { ev.preventDefault(); setWidth(width() - 40); }
+    });
+  })();
   var bounds = L.latLngBounds(net.stations.map(function (s) { return [s.lat, s.lon]; }));
   map.fitBounds(bounds.pad(0.08));
 
@@ -119,18 +146,25 @@
   });
 
   // Wind arrow: points where the air moves TO (from + 180 deg, clockwise from north).
+  // Below 0.05 m/s (what one decimal shows as 0.0) the air is calm: a circle, no arrow.
   if (data.wind) {
     var Wind = L.Control.extend({
       onAdd: function () {
         var box = L.DomUtil.create("div", "wind");
         box.setAttribute("data-testid", "wind");
-        var svg = svgEl("svg", { viewBox: "-30 -30 60 60", role: "img", "aria-label": "Wind " + data.wind.speed_mps + " m/s from " + data.wind.from_deg + " degrees" });
-        var g = svgEl("g", { transform: "rotate(" + (data.wind.from_deg + 180) + ")" });
-        g.appendChild(svgEl("line", { x1: 0, y1: 22, x2: 0, y2: -16, stroke: "#16324f", "stroke-width": 4 }));
-        g.appendChild(svgEl("polygon", { points: "0,-26 -9,-12 9,-12", fill: "#16324f" }));
-        svg.appendChild(g);
+        var calm = !(Math.abs(Number(data.wind.speed_mps)) >= 0.05);
+        var label = calm ? "Calm: no wind" : "Wind " + data.wind.speed_mps + " m/s from " + data.wind.from_deg + " degrees";
+        var svg = svgEl("svg", { viewBox: "-30 -30 60 60", role: "img", "aria-label": label });
+        if (calm) {
+          svg.appendChild(svgEl("circle", { cx: 0, cy: 0, r: 14, fill: "none", stroke: "#16324f", "stroke-width": 4, "data-testid": "wind-calm" }));
+        } else {
+          var g = svgEl("g", { transform: "rotate(" + (data.wind.from_deg + 180) + ")", "data-testid": "wind-arrow" });
+          g.appendChild(svgEl("line", { x1: 0, y1: 22, x2: 0, y2: -16, stroke: "#16324f", "stroke-width": 4 }));
+          g.appendChild(svgEl("polygon", { points: "0,-26 -9,-12 9,-12", fill: "#16324f" }));
+          svg.appendChild(g);
+        }
         box.appendChild(svg);
-        box.appendChild(document.createTextNode("wind " + Number(data.wind.speed_mps).toFixed(1) + " m/s from " + Math.round(data.wind.from_deg) + "°"));
+        box.appendChild(document.createTextNode(calm ? "calm" : "wind " + Number(data.wind.speed_mps).toFixed(1) + " m/s from " + Math.round(data.wind.from_deg) + "°"));
         return box;
       }
     });
@@ -168,14 +202,17 @@
   $("planner").value = (data.planners || []).indexOf("optimal") >= 0 ? "optimal" : $("planner").options[0].value;
   $("net-name").textContent = net.name + " - " + net.stations.length + " stations, distance scale " + net.distance_scale;
 
+  // The default release is the service's lead time after now: a booking released "now" would
+  // have started (and could no longer be cancelled) by the time it is made.
+  function defaultRelease() { return Math.floor(Date.now() / 1000 + (data.lead_time_s || 0)); }
   function releaseS() {
     var v = $("release").value;
-    if (!v) { return Date.now() / 1000; }
+    if (!v) { return defaultRelease(); }
     var t = Date.parse(v + "Z");
-    return isNaN(t) ? Date.now() / 1000 : t / 1000;
+    return isNaN(t) ? defaultRelease() : t / 1000;
   }
   function setRelease(t) { $("release").value = new Date(t * 1000).toISOString().slice(0, 19); }
-  setRelease(Math.floor(Date.now() / 1000));
+  setRelease(defaultRelease());
 
   function markEnds() {
     Object.keys(state.markers).forEach(function (id) {
@@ -226,14 +263,40 @@
     line.getElement().setAttribute("data-planner", plan.planner);
     line.bindTooltip(plan.planner);
     state.routeLayers.push(line);
+    // Where the drone lands (a stop: a square badge with its number, in the stops pane above
+    // the station markers) and where it only flies over (a small ring on the route line).
+    var stopAt = {};
+    var n = 0;
     (plan.legs || []).forEach(function (leg) {
       if (leg.kind !== "stop") { return; }
+      n += 1;
+      stopAt[leg.station] = true;
       var s = byId[leg.station];
-      var c = L.circleMarker([s.lat, s.lon], { radius: 7, color: colour, weight: 3, fillColor: "#fff", fillOpacity: 1 }).addTo(map);
-      c.getElement().setAttribute("data-testid", "plan-stop");
-      c.bindTooltip("stop at " + leg.station + ": wait " + fmtDuration(leg.wait_s) + ", charge " + fmtDuration(leg.charge_s) + (leg.pad !== undefined && leg.pad !== null ? ", pad " + leg.pad : ""));
+      var icon = L.divIcon({ className: "stop-icon", html: "<span>" + n + "</span>", iconSize: [22, 22] });
+      var m = L.marker([s.lat, s.lon], { icon: icon, pane: "stops", keyboard: false, alt: "stop " + n + " at " + leg.station }).addTo(map);
+      var e = m.getElement();
+      e.style.borderColor = colour;
+      e.setAttribute("data-testid", "plan-stop");
+      e.setAttribute("data-stop-station", leg.station);
+      m.bindTooltip(stopText(n, leg), { direction: "top", offset: [0, -12] });
+      m.on("click", function () { stationClicked(leg.station); });  // it covers its station
+      state.routeLayers.push(m);
+    });
+    (plan.route || []).slice(1, -1).forEach(function (id) {
+      if (stopAt[id]) { return; }
+      var s = byId[id];
+      var c = L.circleMarker([s.lat, s.lon], { pane: "stops", radius: 4, color: colour, weight: 2, fillColor: "#fff", fillOpacity: 1 }).addTo(map);
+      c.getElement().setAttribute("data-testid", "plan-pass");
+      c.getElement().setAttribute("data-pass-station", id);
+      c.bindTooltip("flown over " + id + " (no landing)");
       state.routeLayers.push(c);
     });
+  }
+  function stopText(n, leg) {
+    var charge = fmtDuration(leg.charge_s) + (leg.soc_before !== undefined ? " (" + pct(leg.soc_before) + " → " + pct(leg.soc_after) + " %)" : "");
+    var pad = leg.pad !== undefined && leg.pad !== null && leg.pad >= 0 ? ", pad " + leg.pad : "";
+    var wait = leg.wait_s > 0 ? "wait " + fmtDuration(leg.wait_s) + " for a pad, " : "no wait, ";
+    return "stop " + n + " at " + leg.station + ": arrive " + fmtClock(leg.arrive_s) + ", " + wait + "charge " + charge + pad + ", depart " + fmtClock(leg.depart_s);
   }
   function legRows(plan) {
     var tbody = $("legs").querySelector("tbody");
@@ -246,9 +309,12 @@
       var depart = leg.depart_s;
       var soc = leg.kind === "flight" ? pct(leg.soc_before) + " → " + pct(leg.soc_after)
         : (leg.soc_before !== undefined ? pct(leg.soc_before) + " → " + pct(leg.soc_after) : "");
+      // start then end: a flight departs then arrives, a stop is arrived at then left
+      var first = leg.kind === "flight" ? depart : arrive;
+      var last = leg.kind === "flight" ? arrive : depart;
       [name,
-       fmtClock(depart),
-       fmtClock(arrive),
+       fmtClock(first),
+       fmtClock(last),
        leg.kind === "flight" ? wh(leg.energy_j) : (leg.energy_j ? wh(leg.energy_j) : ""),
        soc,
        leg.kind === "stop" ? fmtDuration(leg.wait_s) : "",
