@@ -1,13 +1,15 @@
-"""The planning service under load: bookings per second and latency, against in-process planning.
+"""The planning service under load: bookings per second and latency, against pgbench.
 
-For each database (SQLite file, PostgreSQL on 127.0.0.1:5432) and each number of concurrent
-clients (1, 4, 16) a fresh database is made and ``skyroute serve --workers 2`` started on a free
-loopback port; the clients (threads, one HTTP connection each) book the same seeded stream of
-deliveries on the embedded network. Bounded: a fixed number of bookings per run and a time
-limit per client. The baseline plans and commits the same stream in one process against an
+For each database (SQLite file, PostgreSQL on 127.0.0.1:5432) a fresh database is made and
+``skyroute serve --workers 2`` started on a free loopback port; then for 1, 4 and 16
+concurrent clients (threads, one HTTP connection each) a seeded stream of deliveries on the
+embedded network is booked, and on PostgreSQL pgbench runs one booking's transaction
+(:data:`PGBENCH_SCRIPT`) on a fresh database with the same schema, with as many clients, in
+the same run: the ratio is the share of what the database allows that the service reaches.
+The server's CPU per booking is the CPU time of its processes over the run (``/proc``) divided
+by the bookings. Bounded: a fixed number of bookings per run, a time limit per client, a fixed
+pgbench duration. The in-process line plans and commits a stream in one process against an
 in-memory calendar (:func:`skyroute.simulation.simulator.commit`), with the same planner.
-"Where the time goes" splits the server's own time per booking (the ``Server-Timing`` header):
-beginning the transaction (the SQLite write lock), reading the calendar, planning, writing.
 """
 
 from __future__ import annotations
@@ -198,11 +200,64 @@ def _databases(tmp: Path) -> list[tuple[str, Any]]:
     return [("sqlite", sqlite), ("postgresql", postgres), ("cleanup", cleanup)]
 
 
+PGBENCH_SCRIPT = """\\set t random(1800000000, 1800007200)
+\\set st random(1, 1000000000)
+BEGIN;
+SELECT t.operator_id, o.name, t.admin FROM tokens t JOIN operators o ON o.id = t.operator_id
+  WHERE t.token_hash = 'TOKEN_HASH' AND t.revoked_s IS NULL;
+SELECT id, station, pad, start_s, end_s FROM reservations
+  WHERE NOT cancelled AND end_s > :t ORDER BY start_s;
+INSERT INTO bookings (id, operator_id, status, source, destination, payload_kg, release_s,
+  planner, charging, plan_json, created_s)
+  VALUES (md5(random()::text), 1, 'booked', 'S01', 'S36', 0.5, :t, 'optimal', 'full',
+  repeat('x', 2500), :t);
+INSERT INTO reservations (station, pad, start_s, end_s, cancelled)
+  VALUES ('pgbench' || :st, 0, :t + 600, :t + 1500, false),
+         ('pgbench' || :st, 0, :t + 2400, :t + 3300, false);
+COMMIT;
+"""
+"""One booking's transaction as SQL: the token check, the calendar read (every live row ending
+after the release), the booking row (a plan-sized text) and two stop reservations on a station
+of its own (so pgbench's transactions never conflict), in one transaction."""
+
+
+def _pgbench(db_url: str, clients: int, seconds: int, tmp: Path) -> tuple[float, float, float]:
+    """pgbench's transactions/s and p50/p99 latency [ms] for :data:`PGBENCH_SCRIPT`."""
+    from skyroute.service.db import normalise_url
+    from skyroute.service.security import hash_token
+
+    name = normalise_url(db_url).database
+    token = _token(db_url)
+    script = tmp / "booking.sql"
+    script.write_text(PGBENCH_SCRIPT.replace("TOKEN_HASH", hash_token(token)))
+    logs = tmp / f"pgbench{clients}"
+    logs.mkdir(exist_ok=True)
+    cmd = ["pgbench", "-n", "-h", "127.0.0.1", "-U", "postgres", "-c", str(clients)]
+    cmd += ["-j", str(min(clients, 4)), "-T", str(seconds), "-f", str(script)]
+    cmd += ["-l", "--log-prefix", str(logs / "tx"), str(name)]
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True, timeout=seconds + 120)
+    tps = float(out.stdout.split("tps = ")[1].split()[0])
+    lines = [line for f in logs.glob("tx*") for line in f.read_text().splitlines()]
+    lat = [int(line.split()[2]) / 1000.0 for line in lines]  # third field: latency [us]
+    return tps, pct(lat, 50), pct(lat, 99)
+
+
+def _cpu_s(pid: int) -> float:
+    """User + system CPU of a process and its children still alive [s] (Linux ``/proc``)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    total = 0.0
+    children = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+    for p in [pid, *map(int, children)]:
+        fields = Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()
+        total += (int(fields[11]) + int(fields[12])) / tick
+    return total
+
+
 def run(quick: bool = False) -> str:
-    """The service table (see the module docstring)."""
-    per_run = 40 if quick else 120
-    bodies = _stream(per_run, seed=11)
-    base_rate, base_ms = _in_process(bodies)
+    """The service table against pgbench (see the module docstring)."""
+    per_run = 60 if quick else 200
+    bench_s = 5 if quick else 10
+    base_rate, base_ms = _in_process(_stream(per_run, seed=11))
     rows = []
     with tempfile.TemporaryDirectory() as tmp_dir:
         tmp = Path(tmp_dir)
@@ -210,36 +265,45 @@ def run(quick: bool = False) -> str:
         cleanup = dbs.pop()[1]
         try:
             for kind, fresh in dbs:
-                for clients in (1, 4, 16):
-                    url = fresh()
-                    token = _token(url)
-                    proc, base = _serve(url, tmp / "server.log")
-                    try:
-                        warm = _stream(4, seed=99)
-                        _load(base, token, warm, 2, prefix="warm")
-                        out = _load(base, token, bodies, clients)
-                    finally:
-                        os.killpg(proc.pid, signal.SIGTERM)
-                        proc.wait(timeout=30)
-                    lat = [x * 1000.0 for x in out["latency"]]
-                    ok = len(lat)
-                    rate = ok / out["wall"]
-                    med = {k: float(np.median(v)) for k, v in out["parts"].items()}
-                    rows.append(
-                        [
-                            kind,
-                            clients,
-                            f"{ok}/{per_run}",
-                            rate,
-                            pct(lat, 50),
-                            pct(lat, 99),
-                            med.get("lock", float("nan")),
-                            med.get("read", float("nan")),
-                            med.get("plan", float("nan")),
-                            med.get("write", float("nan")),
-                            rate / base_rate,
-                        ]
-                    )
+                url = fresh()
+                token = _token(url)
+                proc, base = _serve(url, tmp / "server.log")
+                try:
+                    _load(base, token, _stream(6, seed=99), 2, prefix="warm")
+                    for k, clients in enumerate((1, 4, 16)):
+                        bodies = _stream(per_run, seed=11 + k)
+                        cpu0 = _cpu_s(proc.pid)
+                        out = _load(base, token, bodies, clients, prefix=f"c{clients}-")
+                        cpu = _cpu_s(proc.pid) - cpu0
+                        lat = [x * 1000.0 for x in out["latency"]]
+                        rate = len(lat) / out["wall"]
+                        tps, p50, p99 = (
+                            _pgbench(fresh(), clients, bench_s, tmp)
+                            if kind == "postgresql"
+                            else (float("nan"),) * 3
+                        )
+                        med = {n: float(np.median(v)) for n, v in out["parts"].items()}
+                        rows.append(
+                            [
+                                kind,
+                                clients,
+                                f"{len(lat)}/{per_run}",
+                                rate,
+                                pct(lat, 50),
+                                pct(lat, 99),
+                                1000.0 * cpu / max(1, len(lat)),
+                                med.get("read", float("nan")),
+                                med.get("plan", float("nan")),
+                                med.get("write", float("nan")),
+                                tps,
+                                p50,
+                                p99,
+                                rate / tps,
+                            ]
+                        )
+                finally:
+                    os.killpg(proc.pid, signal.SIGTERM)
+                    proc.wait(timeout=30)
         finally:
             cleanup()
     header = [
@@ -249,15 +313,19 @@ def run(quick: bool = False) -> str:
         "bookings/s",
         "p50 ms",
         "p99 ms",
-        "lock ms",
+        "server CPU ms",
         "read ms",
         "plan ms",
         "write ms",
-        "vs in-process",
+        "pgbench tps",
+        "pgbench p50",
+        "pgbench p99",
+        "vs pgbench",
     ]
     title = (
         f"booking over HTTP ({NETWORK} x{SCALE:g}, {DRONE}, optimal planner, 2 server workers; "
-        f"server-side medians per booking)\n"
+        f"server CPU per booking, server-side medians) against pgbench running one booking's "
+        f"transaction ({bench_s} s per client count)\n"
         f"in-process baseline: {base_rate:.1f} bookings/s, median {base_ms:.2f} ms per booking\n"
     )
     return title + table(header, rows)

@@ -56,8 +56,9 @@ def main() -> None:
                 page.wait_for_selector("[data-testid=bookings] li.booked")
                 stop = page.locator("[data-testid=plan-legs] tbody tr[data-kind=stop]").first
                 station = stop.locator("td").first.inner_text().split()[-1]
-                page.click(f"[data-station-id={station}]")
+                page.click(f"[data-stop-station={station}]")  # the stop's badge covers it
                 page.wait_for_selector("#pad-timeline [data-testid=pad-busy]")
+                page.hover(f"[data-stop-station={station}]")  # its tooltip: charge and wait
                 page.wait_for_timeout(500)
                 page.screenshot(path=str(OUT / "map_plan_booked.png"))
                 page.goto(f"{url}/?source=S03&destination=S33&payload_kg=1&planner=all"
@@ -67,7 +68,12 @@ def main() -> None:
                 page.screenshot(path=str(OUT / "map_all_planners.png"))
                 phone = b.new_page(viewport={"width": 390, "height": 844})
                 phone.goto(url + "/")
-                phone.wait_for_selector("[data-station-id]")
+                phone.fill("#token", token)
+                phone.click("#token-save")
+                phone.goto(f"{url}/?source=S01&destination=S36&payload_kg=0.5&planner=optimal"
+                           f"&release_s={release}")
+                phone.wait_for_selector("[data-testid=plan-route]")
+                phone.wait_for_timeout(500)
                 phone.screenshot(path=str(OUT / "map_phone.png"))
                 b.close()
         finally:

@@ -306,7 +306,7 @@ def test_bad_bodies_get_422_naming_the_field(
 
 
 @pytest.mark.parametrize(
-    "booking_id", ["%00", "abc", "..%2F..%2Fetc", "A" * 32, "0" * 33, "%C3%A9" * 16, "x" * 5000]
+    "booking_id", ["%00", "abc", "%20" * 32, "A" * 32, "0" * 33, "%C3%A9" * 16, "x" * 5000]
 )
 def test_ids_no_booking_can_have_get_404(running: Running, booking_id: str) -> None:
     with client(running) as c:

@@ -72,6 +72,7 @@ def test_database_calendar_plans_like_the_memory_calendar(engine_url: str, grid_
             except ValueError:
                 continue
             db.reserve(station, 0, start, end)
+        db.write()
     with sessions() as session:
         db = DatabasePadCalendar(session, net, since_s=T0)
         assert len(list(db.reservations())) == len(list(memory.reservations())) > 100
@@ -206,20 +207,22 @@ def _one_operator(url: str, grid_path: Path, attempts: int = 8) -> tuple[Any, An
     return state, engine, sessions, operator_id
 
 
+@pytest.mark.parametrize("kind", ["sqlite", "postgresql"])
 @pytest.mark.parametrize("attempts", [1, 2])
-def test_postgresql_conflict_is_replanned_or_refused(
-    attempts: int, tmp_path: Path, request: pytest.FixtureRequest, grid_path: Path
+def test_a_conflict_is_replanned_or_refused(
+    kind: str, attempts: int, tmp_path: Path, request: pytest.FixtureRequest, grid_path: Path
 ) -> None:
     """A concurrent transaction takes the pad this booking planned on while it plans.
 
-    The booking's insert waits for the other transaction, then violates the exclusion
-    constraint; with one attempt it is refused (503 in the API), with two it is planned again
-    against the new state.
+    The booking plans against a snapshot without the other's row, its write waits for the
+    other transaction (PostgreSQL: the row lock; SQLite: the write lock), then the schema's
+    guard refuses it (the exclusion constraint; the trigger); with one attempt it is refused
+    (503 in the API), with two it is planned again against the new state.
     """
     from skyroute.service.booking import BookingConflict, book
     from skyroute.service.planning import Order
 
-    url = fresh("postgresql", tmp_path, request)
+    url = fresh(kind, tmp_path, request)
     state, engine, sessions, operator_id = _one_operator(url, grid_path, attempts)
     order = Order(Request("x", "S00", "S22", T0, 0.5))
     alone = state.plan(order, MemoryPadCalendar.for_network(state.network.pads))

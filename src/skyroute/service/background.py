@@ -58,6 +58,7 @@ def fill_background(
                 except ValidationError:  # a booking already holds the pad then
                     continue
                 added += 1
+            calendar.write()
             session.add(Setting(key=key, value=str(added)))
             session.flush()
     return added

@@ -1,17 +1,16 @@
 """Booking, cancelling and reading deliveries: the transactions behind the API.
 
-A booking is one write transaction: read the pads' reservations (:class:`DatabasePadCalendar`),
-plan against them, insert the booking and the reservations of its stops, commit. Two bookings
-cannot both commit a use of the same pad at overlapping times:
+A booking reads the pads' live reservations (:class:`DatabasePadCalendar`, one query, no
+transaction held), plans against that snapshot with no lock held, then writes the booking and
+the reservations of its stops in one short write transaction (:func:`write_booking`). The
+database arbitrates: the schema refuses any reservation that overlaps a committed one
+(PostgreSQL's exclusion constraint on ``(station, pad, [start_s, end_s))``, SQLite's triggers),
+so of two bookings planned against the same snapshot only the first to write commits; the
+other is planned again against the new state. On SQLite the write transaction also holds the
+single write lock (``BEGIN IMMEDIATE``) from its first statement, now only for the inserts.
 
-* on SQLite the transaction holds the database's single write lock from ``BEGIN IMMEDIATE``
-  to commit, so each booking plans against every booking committed before it;
-* on PostgreSQL transactions run concurrently; the exclusion constraint on
-  ``(station, pad, [start_s, end_s))`` makes the database refuse the second of two overlapping
-  reservations, and the booking is planned again against the new state.
-
-Either way a conflict (or a busy SQLite lock) is retried up to ``max_attempts`` times, then
-refused with :class:`BookingConflict` (HTTP 503).
+A conflict (or a busy SQLite lock) is retried up to ``max_attempts`` times, then refused with
+:class:`BookingConflict` (HTTP 503).
 """
 
 from __future__ import annotations
@@ -27,14 +26,14 @@ from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy import exc as sa_exc
-from sqlalchemy import select
+from sqlalchemy import insert, select
 from sqlalchemy.orm import Session, selectinload, sessionmaker
 
 from skyroute.errors import SkyrouteError, ValidationError
 from skyroute.model.plan import Plan
 from skyroute.model.request import Request
 from skyroute.service.calendar import DatabasePadCalendar
-from skyroute.service.db import write_session
+from skyroute.service.db import read_session, write_session
 from skyroute.service.planning import Order, PlanningState
 from skyroute.service.tables import Booking, PadReservation
 from skyroute.simulation.simulator import commit
@@ -175,7 +174,8 @@ def book(
     order: Order,
     idempotency_key: str | None = None,
 ) -> BookResult:
-    """Plan and book an order in one transaction, retrying on conflicts.
+    """Plan against a snapshot, then write the booking in one short transaction; re-plan
+    when the database's guard refuses the write.
 
     Raises
     ------
@@ -201,48 +201,47 @@ def book(
             mark = now
 
         try:
-            with write_session(factory) as session:
-                lap("lock")
+            booking_id = uuid.uuid4().hex
+            with read_session(factory) as session:
                 if idempotency_key is not None:
                     found = _find_by_key(session, operator_id, idempotency_key)
                     if found is not None:
                         _same_order(found, order, idempotency_key)
+                        session.expunge_all()  # kept loaded past the read's rollback
                         return BookResult(found, False, attempt, spent)
-                booking_id = uuid.uuid4().hex
-                request = Request(
-                    booking_id,
-                    order.request.source,
-                    order.request.destination,
-                    order.request.release_s,
-                    order.request.payload_kg,
-                )
                 calendar = DatabasePadCalendar(
-                    session, state.network, since_s=request.release_s, booking_id=booking_id
+                    session, state.network, since_s=order.request.release_s, booking_id=booking_id
                 )
-                lap("read")
-                plan = state.plan(Order(request, order.planner, order.charging), calendar)
-                lap("plan")
-                if not plan.delivered:
-                    raise Undeliverable(plan)
-                booking = Booking(
-                    id=booking_id,
-                    operator_id=operator_id,
-                    idempotency_key=idempotency_key,
-                    status="booked",
-                    source=request.source,
-                    destination=request.destination,
-                    payload_kg=request.payload_kg,
-                    release_s=request.release_s,
-                    planner=order.planner,
-                    charging=order.charging,
-                    plan_json=json.dumps(plan.to_dict()),
-                    created_s=time.time(),
-                )
-                session.add(booking)
-                session.flush()
-                commit(calendar, state.network, plan)
-                session.flush()
-                session.refresh(booking, ["reservations"])
+            lap("read")
+            request = Request(
+                booking_id,
+                order.request.source,
+                order.request.destination,
+                order.request.release_s,
+                order.request.payload_kg,
+            )
+            plan = state.plan(Order(request, order.planner, order.charging), calendar)
+            if not plan.delivered:
+                raise Undeliverable(plan)
+            commit(calendar, state.network, plan)  # the stops' reservations, still in memory
+            booking = Booking(
+                id=booking_id,
+                operator_id=operator_id,
+                idempotency_key=idempotency_key,
+                status="booked",
+                source=request.source,
+                destination=request.destination,
+                payload_kg=request.payload_kg,
+                release_s=request.release_s,
+                planner=order.planner,
+                charging=order.charging,
+                plan_json=json.dumps(plan.to_dict()),
+                created_s=time.time(),
+            )
+            lap("plan")
+            with write_session(factory) as session:
+                lap("lock")
+                write_booking(session, booking, calendar)
             lap("write")
             return BookResult(booking, True, attempt, spent)
         except sa_exc.DBAPIError as error:
@@ -259,6 +258,20 @@ def book(
         "idempotency": "a concurrent request with the same Idempotency-Key did not finish",
     }.get(last, "conflicts")
     raise BookingConflict(f"booking not committed after {attempts} attempts: {reason}; retry")
+
+
+def write_booking(session: Session, booking: Booking, calendar: DatabasePadCalendar) -> None:
+    """Write a booking and everything it holds, in ``session``'s transaction.
+
+    The one place a booking's holdings are written: its row, then its pads' reservations (a
+    multi-row INSERT). Whatever else a booking comes to hold is written here too, in the same
+    transaction, so a booking and its holdings commit together or not at all. ``booking`` is
+    left detached, its ``reservations`` filled from the rows written.
+    """
+    values = {c.key: getattr(booking, c.key) for c in Booking.__table__.columns}
+    session.execute(insert(Booking), [values])
+    rows = calendar.write(session)
+    booking.reservations = [PadReservation(**row) for row in rows]
 
 
 def get_booking(session: Session, operator_id: int, booking_id: str) -> Booking:

@@ -1,11 +1,11 @@
 """A :class:`~skyroute.model.pads.PadCalendar` backed by the reservations table.
 
-The calendar reads the pads' live reservations inside the caller's transaction, answers the
+The calendar reads the pads' live reservations in the caller's transaction, answers the
 planners' questions from that snapshot (through a :class:`MemoryPadCalendar`, so every planner
 and the evaluator run unchanged), and turns :meth:`DatabasePadCalendar.reserve` and
-:meth:`~DatabasePadCalendar.release` into rows of the same transaction. Whether the snapshot is
-still true at commit is the database's business: SQLite holds the write lock for the whole
-transaction, PostgreSQL's exclusion constraint refuses an overlap (:mod:`.booking`). A row
+:meth:`~DatabasePadCalendar.release` into rows written by :meth:`~DatabasePadCalendar.write`.
+Whether the snapshot is still true at the write is the database's business: its guard refuses
+an overlap (:mod:`.booking`). A row
 that breaks the calendar's rules (it overlaps another, names a pad the station lacks, or is
 empty) is skipped with a warning in the log: it is no client's doing.
 """
@@ -15,12 +15,13 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Iterator, Sequence
+from typing import Any
 
 import numpy as np
-from sqlalchemy import select
+from sqlalchemy import insert, select, update
 from sqlalchemy.orm import Session
 
-from skyroute.errors import StationNotFound, ValidationError
+from skyroute.errors import ValidationError
 from skyroute.model.network import Network
 from skyroute.model.pads import MemoryPadCalendar, PadCalendar, Reservation
 from skyroute.service.tables import PadReservation
@@ -29,12 +30,16 @@ LOG = logging.getLogger("skyroute.service")
 
 
 class DatabasePadCalendar:
-    """The pad calendar of one transaction.
+    """The pad calendar of a snapshot of the reservations table.
+
+    Reads go straight to the rows (one query, plain tuples, no ORM objects); reservations and
+    releases are kept in memory, checked against the snapshot, and written by :meth:`write`
+    in whichever transaction the caller chooses (one multi-row INSERT, one UPDATE).
 
     Parameters
     ----------
     session
-        Session whose transaction reads and writes the reservations.
+        Session whose transaction reads the reservations (and, by default, writes them).
     network
         The network whose stations the rows name (by station id).
     since_s
@@ -55,23 +60,30 @@ class DatabasePadCalendar:
         self.network = network
         self.booking_id = booking_id
         self._memory = MemoryPadCalendar.for_network(network.pads)
-        self._row_of: dict[int, PadReservation] = {}
-        query = select(PadReservation).where(PadReservation.cancelled.is_(False))
+        self._row_of: dict[int, int | None] = {}
+        self._new: dict[int, dict[str, Any]] = {}
+        self._released: list[int] = []
+        table = PadReservation.__table__.c
+        query = select(table.id, table.station, table.pad, table.start_s, table.end_s)
+        query = query.where(table.cancelled.is_(False))
         if math.isfinite(since_s):
-            query = query.where(PadReservation.end_s > since_s)
-        for row in session.scalars(query.order_by(PadReservation.start_s)):
-            try:
-                station = network.index(row.station, "reservation station")
-            except StationNotFound:  # a station of another network cannot delay this one
+            query = query.where(table.end_s > since_s)
+        index = {sid: k for k, sid in enumerate(network.ids)}
+        memory = self._memory
+        for row_id, station_id, pad, start_s, end_s in session.execute(
+            query.order_by(table.start_s)
+        ):
+            station = index.get(station_id)
+            if station is None:  # a station of another network cannot delay this one
                 continue
             try:
-                res = self._memory.reserve(station, row.pad, row.start_s, row.end_s, str(row.id))
+                res = memory.reserve(station, pad, start_s, end_s, str(row_id))
             except ValidationError as error:
                 # A row no booking could have written (an overlap, a missing pad, an empty
                 # interval) is the database's fault, not the client's: skip it and say so.
-                LOG.warning("reservation row %s skipped: %s", row.id, error)
+                LOG.warning("reservation row %s skipped: %s", row_id, error)
                 continue
-            self._row_of[res.id] = row
+            self._row_of[res.id] = row_id
 
     def station_count(self) -> int:
         """Number of stations."""
@@ -96,7 +108,7 @@ class DatabasePadCalendar:
     def reserve(
         self, station: int, pad: int, start_s: float, end_s: float, owner: str = ""
     ) -> Reservation:
-        """Add a reservation row to the transaction (checked against the snapshot first).
+        """Add a reservation, to be written by :meth:`write` (checked against the snapshot).
 
         Raises
         ------
@@ -104,25 +116,49 @@ class DatabasePadCalendar:
             If the pad does not exist, the interval is empty, or it overlaps the snapshot.
         """
         mem = self._memory.reserve(station, pad, start_s, end_s, owner)
-        row = PadReservation(
-            booking_id=self.booking_id,
-            station=self.network.ids[station],
-            pad=int(pad),
-            start_s=float(start_s),
-            end_s=float(end_s),
-            cancelled=False,
-        )
-        self.session.add(row)
-        self._row_of[mem.id] = row
+        self._new[mem.id] = {
+            "booking_id": self.booking_id,
+            "station": self.network.ids[station],
+            "pad": int(pad),
+            "start_s": float(start_s),
+            "end_s": float(end_s),
+            "cancelled": False,
+        }
         return mem
 
     def release(self, reservation_id: int) -> None:
-        """Mark a reservation cancelled (its pad is free again when the transaction commits)."""
-        row = self._row_of.pop(reservation_id, None)
-        if row is None:
+        """Free a reservation (its row is marked cancelled by :meth:`write`)."""
+        if reservation_id in self._new:
+            del self._new[reservation_id]
+        elif reservation_id in self._row_of:
+            row_id = self._row_of.pop(reservation_id)
+            if row_id is not None:
+                self._released.append(row_id)
+        else:
             raise ValidationError(f"reservation id: {reservation_id} is not in the calendar")
         self._memory.release(reservation_id)
-        row.cancelled = True
+
+    def pending(self) -> list[dict[str, Any]]:
+        """The reservations :meth:`write` will insert, as column values, by start."""
+        return sorted(self._new.values(), key=lambda row: (row["start_s"], row["station"]))
+
+    def write(self, session: Session | None = None) -> list[dict[str, Any]]:
+        """Insert the new reservations and cancel the released ones, in ``session``'s
+        transaction (default: the one read from); returns the rows inserted.
+
+        The database's guard (PostgreSQL's exclusion constraint, SQLite's triggers) refuses
+        the statement if a committed row now overlaps one of them.
+        """
+        target = self.session if session is None else session
+        rows = self.pending()
+        if rows:
+            target.execute(insert(PadReservation), rows)
+        if self._released:
+            released = PadReservation.id.in_(self._released)
+            target.execute(update(PadReservation).where(released).values(cancelled=True))
+        self._new.clear()
+        self._released.clear()
+        return rows
 
     def reservations(self) -> Iterator[Reservation]:
         """Every live reservation of the snapshot, by station, pad and start."""

@@ -91,9 +91,11 @@ def make_engine(
     """
     url = normalise_url(db_url)
     if url.get_backend_name() == "postgresql":
+        # No ping before each checkout (a round trip per request): a connection found dead
+        # fails its request with 503 and SQLAlchemy then discards the whole pool.
         return create_engine(
             url,
-            pool_pre_ping=True,
+            pool_recycle=1800,
             pool_size=pool_size,
             max_overflow=pool_size,
             connect_args=PG_CONNECT_ARGS,

@@ -75,7 +75,7 @@ def principal_of(sessions: sessionmaker[Session], token: str) -> Principal | Non
     """The operator of an active token, or None (blocking: one indexed read)."""
     with read_session(sessions) as session:
         row = authenticate(session, token)
-        return None if row is None else Principal(row.operator_id, row.operator.name, row.admin)
+        return None if row is None else Principal(*row)
 
 
 def get_principal(

@@ -85,11 +85,19 @@ def revoke_tokens(
     return len(rows)
 
 
-def authenticate(session: Session, token: str) -> Token | None:
-    """The active token row matching ``token``, or None."""
+def authenticate(session: Session, token: str) -> tuple[int, str, bool] | None:
+    """``(operator id, operator name, admin)`` of the active token ``token``, or None.
+
+    One query (an index probe by hash, joined to the operator), no ORM objects.
+    """
     digest = hash_token(token)
-    row = session.scalar(select(Token).where(Token.token_hash == digest))
-    if row is None or row.revoked_s is not None:
+    query = (
+        select(Token.token_hash, Token.operator_id, Operator.name, Token.admin)
+        .join(Operator, Operator.id == Token.operator_id)
+        .where(Token.token_hash == digest, Token.revoked_s.is_(None))
+    )
+    row = session.execute(query).first()
+    # The lookup is by hash; compare again in constant time anyway.
+    if row is None or not hmac.compare_digest(row[0], digest):
         return None
-    # The lookup is by hash (an index probe); compare again in constant time anyway.
-    return row if hmac.compare_digest(row.token_hash, digest) else None
+    return int(row[1]), str(row[2]), bool(row[3])
