@@ -202,7 +202,7 @@ def book(
 
         try:
             booking_id = uuid.uuid4().hex
-            with read_session(factory) as session:
+            with read_session(factory, snapshot=False) as session:
                 if idempotency_key is not None:
                     found = _find_by_key(session, operator_id, idempotency_key)
                     if found is not None:

@@ -161,9 +161,22 @@ def dialect_name(engine: Engine) -> str:
 
 
 @contextmanager
-def read_session(factory: sessionmaker[Session]) -> Iterator[Session]:
-    """A session in one read transaction, rolled back at the end."""
+def read_session(factory: sessionmaker[Session], *, snapshot: bool = True) -> Iterator[Session]:
+    """A session for reading, rolled back at the end.
+
+    Parameters
+    ----------
+    factory
+        Session factory.
+    snapshot
+        Read in one transaction (one snapshot). False: on PostgreSQL each statement runs on
+        its own (autocommit), which saves the ``BEGIN`` and ``ROLLBACK`` round trips of a
+        read whose statements need not agree with each other (the token check, a booking's
+        calendar, which the schema checks again at the write).
+    """
     with factory() as session:
+        if not snapshot and session.get_bind().dialect.name == "postgresql":
+            session.connection(execution_options={"isolation_level": "AUTOCOMMIT"})
         try:
             yield session
         finally:

@@ -73,7 +73,7 @@ _bearer = HTTPBearer(auto_error=False, description="A token from 'skyroute token
 
 def principal_of(sessions: sessionmaker[Session], token: str) -> Principal | None:
     """The operator of an active token, or None (blocking: one indexed read)."""
-    with read_session(sessions) as session:
+    with read_session(sessions, snapshot=False) as session:
         row = authenticate(session, token)
         return None if row is None else Principal(*row)
 
