@@ -1,9 +1,10 @@
 """The FastAPI app factory.
 
-:func:`create_app` builds one worker's app: it opens the database, runs the migrations, loads
-the network, drone and wind, warms up the planners and mounts the routes under ``/v1``.
-uvicorn calls :func:`app_from_env` in every worker process (``--factory``), with the settings
-that ``skyroute serve`` put in the environment. Further routes or a static page can be added
+:func:`prepare` does once per server what every worker needs (migrations, background traffic,
+network, drone, wind, compiled planners); :func:`create_app` builds one worker's app on it: its
+own database engine, the request guard and the routes under ``/v1``. ``skyroute serve`` runs
+:func:`prepare` before forking its workers (:mod:`skyroute.service.server`); another ASGI server
+can call :func:`app_from_env` in each worker instead (``uvicorn --factory``). Further routes or a static page can be added
 to the returned app (``include_router``, ``mount``), or a directory served under ``/static``
 with ``static_dir``.
 """

@@ -1,8 +1,9 @@
-"""The service's one settings object, and how it travels to every server worker.
+"""The service's one settings object.
 
-``skyroute serve`` builds :class:`ServiceSettings` from its options, checks them, and hands them
-to each uvicorn worker process through one environment variable holding JSON (workers are
-separate processes started by uvicorn, so nothing else is shared).
+``skyroute serve`` builds :class:`ServiceSettings` from its options and checks them; its
+workers are forked from it and inherit them (:mod:`skyroute.service.server`). An app started
+by another ASGI server (``uvicorn --factory skyroute.service.app:app_from_env``) reads them
+from one environment variable holding JSON (:data:`ENV_VAR`).
 """
 
 from __future__ import annotations
