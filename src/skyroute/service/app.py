@@ -4,9 +4,9 @@
 network, drone, wind, compiled planners); :func:`create_app` builds one worker's app on it: its
 own database engine, the request guard and the routes under ``/v1``. ``skyroute serve`` runs
 :func:`prepare` before forking its workers (:mod:`skyroute.service.server`); another ASGI server
-can call :func:`app_from_env` in each worker instead (``uvicorn --factory``). Further routes or a static page can be added
-to the returned app (``include_router``, ``mount``), or a directory served under ``/static``
-with ``static_dir``.
+can call :func:`app_from_env` in each worker instead (``uvicorn --factory``). Further routes
+or a static page can be added to the returned app (``include_router``, ``mount``), or a
+directory served under ``/static`` with ``static_dir``.
 """
 
 from __future__ import annotations
