@@ -72,6 +72,7 @@ def test_database_calendar_plans_like_the_memory_calendar(engine_url: str, grid_
             except ValueError:
                 continue
             db.reserve(station, 0, start, end)
+        db.write()
     with sessions() as session:
         db = DatabasePadCalendar(session, net, since_s=T0)
         assert len(list(db.reservations())) == len(list(memory.reservations())) > 100
@@ -88,10 +89,9 @@ def test_database_calendar_plans_like_the_memory_calendar(engine_url: str, grid_
     engine.dispose()
 
 
-def test_postgresql_refuses_an_overlap_in_the_schema(
-    tmp_path: Path, request: pytest.FixtureRequest
-) -> None:
-    engine = make_engine(fresh("postgresql", tmp_path, request))
+def test_the_schema_refuses_an_overlap(engine_url: str) -> None:
+    """PostgreSQL's exclusion constraint, SQLite's triggers: no writer can commit an overlap."""
+    engine = make_engine(engine_url)
     upgrade(engine)
     insert = text(
         "INSERT INTO reservations (station, pad, start_s, end_s, cancelled) "
@@ -109,6 +109,19 @@ def test_postgresql_refuses_an_overlap_in_the_schema(
     for a, b in [(T0 + 50, T0 + 60), (T0 - 10, T0 + 0.000001), (T0 + 100.2499999, T0 + 101)]:
         with pytest.raises(exc.IntegrityError, match="reservations_no_overlap"):
             add(a, b)
+    # nor by moving or reviving a row
+    moves = [
+        "UPDATE reservations SET cancelled = false WHERE cancelled",
+        f"UPDATE reservations SET start_s = {T0 + 90} WHERE start_s = {T0 + 100.25}",
+        "UPDATE reservations SET pad = 0 WHERE pad = 1",
+    ]
+    for sql in moves:
+        with (
+            pytest.raises(exc.IntegrityError, match="reservations_no_overlap"),
+            engine.begin() as conn,
+        ):
+            conn.execute(text(sql))
+    assert overlap_count(engine_url) == 0
     engine.dispose()
 
 
@@ -194,20 +207,22 @@ def _one_operator(url: str, grid_path: Path, attempts: int = 8) -> tuple[Any, An
     return state, engine, sessions, operator_id
 
 
+@pytest.mark.parametrize("kind", ["sqlite", "postgresql"])
 @pytest.mark.parametrize("attempts", [1, 2])
-def test_postgresql_conflict_is_replanned_or_refused(
-    attempts: int, tmp_path: Path, request: pytest.FixtureRequest, grid_path: Path
+def test_a_conflict_is_replanned_or_refused(
+    kind: str, attempts: int, tmp_path: Path, request: pytest.FixtureRequest, grid_path: Path
 ) -> None:
     """A concurrent transaction takes the pad this booking planned on while it plans.
 
-    The booking's insert waits for the other transaction, then violates the exclusion
-    constraint; with one attempt it is refused (503 in the API), with two it is planned again
-    against the new state.
+    The booking plans against a snapshot without the other's row, its write waits for the
+    other transaction (PostgreSQL: the row lock; SQLite: the write lock), then the schema's
+    guard refuses it (the exclusion constraint; the trigger); with one attempt it is refused
+    (503 in the API), with two it is planned again against the new state.
     """
     from skyroute.service.booking import BookingConflict, book
     from skyroute.service.planning import Order
 
-    url = fresh("postgresql", tmp_path, request)
+    url = fresh(kind, tmp_path, request)
     state, engine, sessions, operator_id = _one_operator(url, grid_path, attempts)
     order = Order(Request("x", "S00", "S22", T0, 0.5))
     alone = state.plan(order, MemoryPadCalendar.for_network(state.network.pads))
