@@ -37,6 +37,16 @@ CONFIGS = {
     "range 400 m, cover 100 m, spacing 20 m": OsmBuildOptions(
         los_range_m=400.0, coverage_radius_m=100.0, min_spacing_m=20.0, ground_elevation_m=15.0
     ),
+    "range 600 m, cover 200 m, cruise 45 m": OsmBuildOptions(
+        los_range_m=600.0, coverage_radius_m=200.0, ground_elevation_m=15.0, cruise_altitude_m=45.0
+    ),
+    "the same, buildings not obstacles": OsmBuildOptions(
+        los_range_m=600.0,
+        coverage_radius_m=200.0,
+        ground_elevation_m=15.0,
+        cruise_altitude_m=45.0,
+        building_obstacles=False,
+    ),
 }
 
 

@@ -40,6 +40,8 @@ def run(*args: str) -> tuple[int, str, str]:
 
 
 BUILD = ["--los-range-m", "600", "--coverage-radius-m", "200", "--ground-elevation-m", "15"]
+# The zone checks below are about zones alone; buildings as obstacles: tests/test_osm_obstacles.py
+ZONES_ONLY = [*BUILD, "--no-building-obstacles"]
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +54,7 @@ def built(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
         str(helsinki_pbf()),
         "--zones",
         str(ZONES),
-        *BUILD,
+        *ZONES_ONLY,
         "--json",
         "--out",
         str(out),
@@ -237,7 +239,12 @@ def test_build_is_deterministic_and_seeded(tmp_path: Path) -> None:
 
 
 def test_cruise_altitude_inside_a_band_closes_the_segments_under_it() -> None:
-    base = OsmBuildOptions(los_range_m=600, coverage_radius_m=200, ground_elevation_m=GROUND_M)
+    base = OsmBuildOptions(
+        los_range_m=600,
+        coverage_radius_m=200,
+        ground_elevation_m=GROUND_M,
+        building_obstacles=False,
+    )
     low = build_osm_network(helsinki_pbf(), [ZONES], base).network
     # 60 m cruise: inside the railway zone's band (46-137 m above ground).
     high = build_osm_network(
@@ -248,6 +255,7 @@ def test_cruise_altitude_inside_a_band_closes_the_segments_under_it() -> None:
             coverage_radius_m=200,
             ground_elevation_m=GROUND_M,
             cruise_altitude_m=60.0,
+            building_obstacles=False,
         ),
     ).network
     rail = next(z for z in high.zones if z.name.startswith("Central railway"))

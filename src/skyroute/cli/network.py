@@ -311,7 +311,8 @@ def _bbox(value: str | None) -> tuple[float, float, float, float] | None:
     type=Finite(0.0, 10_000.0),
     default=DEFAULT_CLEARANCE_M,
     show_default=True,
-    help="Horizontal clearance around no-fly zones [m].",
+    help="Clearance around no-fly zones (sideways) and buildings (sideways, above and "
+    "below) [m].",
 )
 @click.option(
     "--cruise-altitude-m",
@@ -345,6 +346,18 @@ def _bbox(value: str | None) -> tuple[float, float, float, float] | None:
     show_default=True,
     help="Height of one storey for buildings known by building:levels [m].",
 )
+@click.option(
+    "--unknown-height-m",
+    type=Finite(0.0, 1000.0),
+    default=None,
+    help="Obstacle height of a building without a known height [m] (default: the median "
+    "of the known heights).",
+)
+@click.option(
+    "--no-building-obstacles",
+    is_flag=True,
+    help="Let segments pass through buildings (only zones cut them; for comparison).",
+)
 @click.option("--seed", type=SEED, default=0, show_default=True, help="Seed of the siting's ties.")
 @click.option("--name", default=None, help="Network name (default: the OSM file's name).")
 @click.option("--json", "as_json", is_flag=True, help="Print the build report as JSON.")
@@ -367,6 +380,8 @@ def network_build(
     min_spacing_m: float,
     ground_elevation_m: float | None,
     storey_height_m: float,
+    unknown_height_m: float | None,
+    no_building_obstacles: bool,
     seed: int,
     name: str | None,
     as_json: bool,
@@ -377,7 +392,9 @@ def network_build(
 
     Stations go on rooftops with a known height, chosen by greedy maximum coverage of the
     buildings; no-fly zones come from OSM features (aerodromes, heliports, military sites,
-    prisons by default) and from the --zones files, with their vertical limits.
+    prisons by default) and from the --zones files, with their vertical limits. Every
+    building is an obstacle: a segment is kept only if its flown path clears each one by
+    --clearance-m (the stations' own buildings excepted).
     """
     from skyroute.io.osm_network import OsmBuildOptions, build_osm_network, build_report
 
@@ -398,6 +415,8 @@ def network_build(
         zone_categories=cats,
         seed=seed,
         name=name,
+        building_obstacles=not no_building_obstacles,
+        unknown_height_m=unknown_height_m,
     )
     # "--zones a.json b.json": click gives the first to --zones, the rest as arguments.
     zones = (*zone_files, *more_zone_files)

@@ -7,10 +7,27 @@ under the Open Database License (ODbL 1.0, https://www.openstreetmap.org/copyrig
 
 Heights
 -------
-A building's height [m] is its ``height`` tag (metres; feet when written ``40 ft`` or
-``40'``), else its ``building:levels`` tag times the storey height (default
-:data:`DEFAULT_STOREY_HEIGHT_M`, 3 m, the figure Mapbox Streets uses to turn OSM levels into
-heights). OSM's ``height`` runs from the ground to the top of the roof; the station sits there.
+Each outline, a ``building`` or a ``building:part`` (OSM's Simple 3D Buildings scheme), has a
+top and a bottom [m above ground]:
+
+- top: its ``height`` tag (metres; feet when written ``40 ft`` or ``40'``), which runs from the
+  ground to the top of the roof; else ``building:levels`` times the storey height (default
+  :data:`DEFAULT_STOREY_HEIGHT_M`, 3 m, the figure Mapbox Streets uses to turn OSM levels into
+  heights) plus the roof, ``roof:height`` or else ``roof:levels`` storeys (levels count the
+  floors under the roof, as the scheme defines them);
+- bottom: its ``min_height`` tag, else ``building:min_level`` storeys, else 0 (the ground). A
+  bottom above 0 is a structure raised on supports, such as a bridge, that a path may pass
+  beneath.
+
+A building's parts are the ``building:part`` outlines whose representative point lies inside
+its footprint (each part belongs to at most one building, the first such in the file). The
+building's height is the highest of its own top and its parts' tops (source
+``"building:part"`` when a part sets it); its bottom is the lowest of its parts' bottoms and,
+if its own tags give it a height, its own bottom. The station on a roof sits at that height,
+and the building is an obstacle as tall as its tallest part over its whole footprint
+(conservative: where a part stands in the outline is not used). A part inside no building
+is counted in :attr:`OsmExtract.orphan_parts` and not used.
+
 A tag that is present but not a positive length is counted in :attr:`OsmExtract.bad_heights`
 and skipped (the next rule applies; with neither, the building has no height and is not a
 candidate rooftop, though it still counts as a place to serve). Buildings cut by the extract's
@@ -29,6 +46,7 @@ that are present and flagged ``clipped``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import time
@@ -38,6 +56,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Protocol
 
+import numpy as np
 import shapely
 import shapely.wkb
 
@@ -136,7 +155,14 @@ class Building:
     height_m
         Height from the ground to the top of the roof [m], or None when unknown.
     height_source
-        ``"height"``, ``"building:levels"`` or ``""`` (unknown).
+        ``"height"``, ``"building:levels"``, ``"building:part"`` (a part is taller than the
+        outline's own tags, or the only one with a height) or ``""`` (unknown).
+    min_height_m
+        Height of its lowest face above the ground [m] (0: it stands on the ground).
+    tag_height_m
+        Height from the outline's own tags, before its parts [m], or None.
+    parts
+        Number of ``building:part`` outlines assigned to it.
     """
 
     osm_id: str
@@ -144,6 +170,9 @@ class Building:
     footprint: shapely.Polygon | shapely.MultiPolygon
     height_m: float | None
     height_source: str
+    min_height_m: float = 0.0
+    tag_height_m: float | None = None
+    parts: int = 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -189,9 +218,12 @@ class OsmExtract:
         Buildings whose footprint lies in ``bbox`` (by its representative point); no-fly
         features meeting ``bbox``.
     bad_heights
-        Buildings whose ``height`` or ``building:levels`` tag is not a positive number.
+        Outlines (buildings and parts) whose ``height`` or ``building:levels`` tag is not a
+        positive number.
     read_s
         Wall time spent reading the file [s].
+    orphan_parts
+        ``building:part`` outlines inside no building (not used).
     """
 
     source: str
@@ -200,6 +232,7 @@ class OsmExtract:
     zones: tuple[OsmZone, ...]
     bad_heights: int
     read_s: float
+    orphan_parts: int = 0
 
 
 class Tags(Protocol):
@@ -238,24 +271,88 @@ def parse_height_m(text: str) -> float | None:
     return value if math.isfinite(value) and value > 0 else None
 
 
+def _levels(tags: Tags, key: str) -> float | None:
+    """A level count tag as a number >= 0, None if absent, NaN if unreadable."""
+    if key not in tags:
+        return None
+    text = tags[key].strip().replace(",", ".")
+    try:
+        value = float(text)
+    except ValueError:
+        return math.nan
+    return value if math.isfinite(value) and value >= 0 else math.nan
+
+
 def building_height(tags: Tags, storey_height_m: float) -> tuple[float | None, str, bool]:
-    """``(height [m] or None, source tag, bad)`` of a building from its tags."""
+    """``(top [m] or None, source tag, bad)`` of one outline from its tags (module docstring)."""
     bad = False
     if "height" in tags:
         h = parse_height_m(tags["height"])
         if h is not None:
             return h, "height", False
         bad = True
-    if "building:levels" in tags:
-        text = tags["building:levels"].strip().replace(",", ".")
-        try:
-            levels = float(text)
-        except ValueError:
-            levels = math.nan
+    levels = _levels(tags, "building:levels")
+    if levels is not None:
         if math.isfinite(levels) and levels > 0:
-            return levels * storey_height_m, "building:levels", bad
+            roof = parse_height_m(tags["roof:height"]) if "roof:height" in tags else None
+            if roof is None:
+                roof_levels = _levels(tags, "roof:levels")
+                roof_levels = roof_levels if roof_levels is not None else 0.0
+                roof = roof_levels * storey_height_m if math.isfinite(roof_levels) else 0.0
+            return levels * storey_height_m + roof, "building:levels", bad
         bad = True
     return None, "", bad
+
+
+def building_base(tags: Tags, storey_height_m: float) -> float:
+    """Bottom of one outline [m above ground]: ``min_height``, else ``building:min_level``."""
+    if "min_height" in tags:
+        h = parse_height_m(tags["min_height"])
+        if h is not None:
+            return h
+    levels = _levels(tags, "building:min_level")
+    if levels is not None and math.isfinite(levels):
+        return levels * storey_height_m
+    return 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class _Part:
+    footprint: shapely.Polygon | shapely.MultiPolygon
+    top_m: float | None
+    bottom_m: float
+
+
+def _with_parts(
+    buildings: list[Building], parts: list[_Part]
+) -> tuple[list[Building], int]:
+    """Buildings raised to their tallest part (module docstring), and the orphan count."""
+    if not parts or not buildings:
+        return buildings, len(parts)
+    tree = shapely.STRtree([b.footprint for b in buildings])
+    points = shapely.point_on_surface([p.footprint for p in parts])
+    part_idx, bld_idx = tree.query(points, predicate="within")
+    owner = np.full(len(parts), -1, dtype=np.int64)
+    # the first building (lowest index) holding each part's point
+    for pk, bk in sorted(zip(part_idx.tolist(), bld_idx.tolist(), strict=True), reverse=True):
+        owner[pk] = bk
+    by_building: dict[int, list[_Part]] = {}
+    for pk, bk in enumerate(owner.tolist()):
+        if bk >= 0:
+            by_building.setdefault(bk, []).append(parts[pk])
+    out = list(buildings)
+    for bk, mine in by_building.items():
+        b = buildings[bk]
+        tops = [p.top_m for p in mine if p.top_m is not None]
+        top, source = b.height_m, b.height_source
+        if tops and (top is None or max(tops) > top):
+            top, source = max(tops), "building:part"
+        own_bottom = [b.min_height_m] if b.tag_height_m is not None else []
+        bottom = min([*own_bottom, *(p.bottom_m for p in mine)])
+        out[bk] = dataclasses.replace(
+            b, height_m=top, height_source=source, min_height_m=bottom, parts=len(mine)
+        )
+    return out, int((owner < 0).sum())
 
 
 def _match(tags: Tags, categories: Sequence[ZoneCategory]) -> tuple[str, str] | None:
@@ -346,10 +443,11 @@ def read_osm(
     if not p.name.lower().endswith(OSM_SUFFIXES):
         raise ValidationError(f"osm file {p}: expected a file ending in {', '.join(OSM_SUFFIXES)}")
 
-    keys = sorted({"building"} | {k for c in cats for k, _ in c.tags})
+    keys = sorted({"building", "building:part"} | {k for c in cats for k, _ in c.tags})
     wkb = osmium.geom.WKBFactory()
     t0 = time.perf_counter()
     buildings: list[Building] = []
+    parts: list[_Part] = []
     zones: list[OsmZone] = []
     way_zones: dict[int, tuple[str, str, str, list[tuple[float, float]], bool]] = {}
     areas_from_ways: set[int] = set()
@@ -375,7 +473,13 @@ def read_osm(
                 if "building" in tags and tags["building"] != "no":
                     h, src, is_bad = building_height(tags, storey_height_m)
                     bad += is_bad
-                    buildings.append(Building(osm_id, _label(tags, osm_id), geom, h, src))
+                    base = building_base(tags, storey_height_m)
+                    label = _label(tags, osm_id)
+                    buildings.append(Building(osm_id, label, geom, h, src, base, h))
+                elif "building:part" in tags and tags["building:part"] != "no":
+                    h, _, is_bad = building_height(tags, storey_height_m)
+                    bad += is_bad
+                    parts.append(_Part(geom, h, building_base(tags, storey_height_m)))
                 hit = _match(tags, cats)
                 if hit:
                     zones.append(OsmZone(osm_id, _label(tags, osm_id), hit[0], hit[1], geom))
@@ -405,6 +509,7 @@ def read_osm(
         poly = _polygonal(shapely.Polygon(pts))
         if poly is not None:
             zones.append(OsmZone(f"way/{way_id}", name, cat, tag, poly, clipped))
+    buildings, orphans = _with_parts(buildings, parts)
     read_s = time.perf_counter() - t0
     if box is None:
         shapes = [x.footprint for x in buildings] + [z.outline for z in zones]
@@ -412,8 +517,8 @@ def read_osm(
             raise ValidationError(f"osm file {p}: no building or no-fly feature in the file")
         b = shapely.total_bounds(shapes)
         box = (float(b[0]), float(b[1]), float(b[2]), float(b[3]))
-        return OsmExtract(str(p), box, tuple(buildings), tuple(zones), bad, read_s)
+        return OsmExtract(str(p), box, tuple(buildings), tuple(zones), bad, read_s, orphans)
     area = shapely.box(*box)
     kept_b = tuple(x for x in buildings if area.contains(shapely.point_on_surface(x.footprint)))
     kept_z = tuple(z for z in zones if area.intersects(z.outline))
-    return OsmExtract(str(p), box, kept_b, kept_z, bad, read_s)
+    return OsmExtract(str(p), box, kept_b, kept_z, bad, read_s, orphans)

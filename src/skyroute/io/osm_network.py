@@ -8,11 +8,21 @@ Steps (each documented where it is implemented):
    of at least ``min_height_m``, outside every zone grown by the clearance at the rooftop's
    height (a rooftop under a zone's floor stays a candidate);
 3. line-of-sight links between candidates, with the same rule as the network's segments
-   (:func:`skyroute.model.network.blocked_pairs`, altitude bands included);
+   (:func:`skyroute.model.network.blocked_pairs`, altitude bands included) and clear of every
+   building (:func:`skyroute.model.obstacles.blocked_by_obstacles`: the flown path, rooftop,
+   climb to the cruise altitude, cruise, descent to the rooftop, clears each building's prism
+   by ``clearance_m`` sideways, above and below; the two stations' own buildings excepted);
 4. stations by greedy maximum coverage (:func:`skyroute.model.siting.greedy_coverage`) of
    every building within ``coverage_radius_m`` (default half the line-of-sight range);
 5. the network: station altitude = building height [m above ground], ``pads_per_station``
-   pads each, zones with their vertical limits, segments derived as for any network.
+   pads each, zones with their vertical limits, segments derived as for any network and then
+   cut by the same building test in the network's own projection; the surviving segments
+   are listed in the network file (explicit segments), so every later reader flies only
+   those.
+
+Buildings without a known height are obstacles too, at ``unknown_height_m`` (default: the
+median of the known heights in the extract, so an untagged block is taken as a typical one);
+they are never candidates.
 """
 
 from __future__ import annotations
@@ -39,6 +49,7 @@ from skyroute.model.network import (
     blocked_pairs,
     candidate_pairs,
 )
+from skyroute.model.obstacles import blocked_by_obstacles
 from skyroute.model.siting import greedy_coverage
 
 DEFAULT_PADS = 2
@@ -63,7 +74,8 @@ class OsmBuildOptions:
     pads_per_station
         Pads of every station.
     los_range_m, clearance_m
-        Line-of-sight range and no-fly clearance [m].
+        Line-of-sight range, and clearance around no-fly zones (sideways) and buildings
+        (sideways, above and below) [m].
     cruise_altitude_m
         Altitude segments fly at [m above ground], or None for rooftop-to-rooftop lines.
     coverage_radius_m
@@ -80,6 +92,12 @@ class OsmBuildOptions:
         Seed of the siting's tie-breaking.
     name
         Network name (None: the OSM file's stem).
+    building_obstacles
+        Whether buildings cut segments (False: only the zones do, as before buildings were
+        obstacles; for comparison).
+    unknown_height_m
+        Obstacle height of a building without a known height [m] (None: the median of the
+        known heights).
     """
 
     bbox: tuple[float, float, float, float] | None = None
@@ -96,6 +114,8 @@ class OsmBuildOptions:
     zone_categories: tuple[str, ...] = DEFAULT_ZONE_CATEGORIES
     seed: int = 0
     name: str | None = None
+    building_obstacles: bool = True
+    unknown_height_m: float | None = None
 
     def __post_init__(self) -> None:
         def finite(label: str, value: float | None, lo: float, strict: bool = False) -> None:
@@ -116,6 +136,7 @@ class OsmBuildOptions:
         finite("coverage_radius_m", self.coverage_radius_m, 0.0, strict=True)
         finite("min_spacing_m", self.min_spacing_m, 0.0)
         finite("ground_elevation_m", self.ground_elevation_m, -500.0)
+        finite("unknown_height_m", self.unknown_height_m, 0.0)
         if self.stations is not None and (not isinstance(self.stations, int) or self.stations < 1):
             raise ValidationError(f"stations: got {self.stations!r}, expected an integer >= 1")
         if not isinstance(self.pads_per_station, int) or self.pads_per_station < 1:
@@ -151,6 +172,11 @@ class OsmBuild:
     phases_s
         Wall time of each step after the OSM read: ``zones`` (zone files), ``candidates``
         (rooftops and their line-of-sight links), ``siting``, ``network`` (the segments) [s].
+    links_cut_by_buildings, segments_cut_by_buildings
+        Candidate links, and directed segments of the network, that clear every zone but
+        not every building.
+    unknown_height_m
+        Obstacle height used for buildings without a known height [m].
     """
 
     network: Network
@@ -164,6 +190,9 @@ class OsmBuild:
     geometry_s: float
     timed_zones: tuple[str, ...] = field(default=())
     phases_s: dict[str, float] = field(default_factory=dict)
+    links_cut_by_buildings: int = 0
+    segments_cut_by_buildings: int = 0
+    unknown_height_m: float = 0.0
 
 
 def _zone_list(
@@ -194,6 +223,50 @@ def _project(proj: LocalProjection, poly: shapely.Polygon) -> shapely.Polygon:
         return np.column_stack([x, y])
 
     return shapely.Polygon(ring(poly.exterior.coords), [ring(h.coords) for h in poly.interiors])
+
+
+@dataclass(frozen=True)
+class _Obstacles:
+    """Every building as a prism in lon/lat, with its bottom and top [m above ground]."""
+
+    footprints: list[shapely.Geometry]
+    bottom_m: np.ndarray
+    top_m: np.ndarray
+    unknown_height_m: float
+
+    @classmethod
+    def of(cls, extract: OsmExtract, unknown_height_m: float | None) -> _Obstacles:
+        known = [b.height_m for b in extract.buildings if b.height_m is not None]
+        fill = unknown_height_m
+        if fill is None:
+            fill = float(np.median(known)) if known else 0.0
+        top = np.array(
+            [fill if b.height_m is None else b.height_m for b in extract.buildings], dtype=float
+        )
+        bottom = np.array([b.min_height_m for b in extract.buildings], dtype=float)
+        return cls([b.footprint for b in extract.buildings], np.minimum(bottom, top), top, fill)
+
+    def blocked(
+        self,
+        proj: LocalProjection,
+        xy: tuple[np.ndarray, np.ndarray],
+        altitude_m: np.ndarray,
+        pairs: np.ndarray,
+        own: np.ndarray,
+        opt: OsmBuildOptions,
+    ) -> np.ndarray:
+        """Mask of ``pairs`` whose flown path meets a building (module docstring)."""
+        if not opt.building_obstacles:
+            return np.zeros(pairs.shape[0], dtype=bool)
+
+        def forward(coords: np.ndarray) -> np.ndarray:
+            return np.column_stack(proj.forward(coords[:, 0], coords[:, 1]))
+
+        footprints_m = shapely.transform(np.asarray(self.footprints, dtype=object), forward)
+        return blocked_by_obstacles(
+            xy[0], xy[1], altitude_m, pairs, list(footprints_m), self.bottom_m, self.top_m,
+            opt.clearance_m, opt.cruise_altitude_m, own,
+        )
 
 
 def build_osm_network(
@@ -230,6 +303,7 @@ def build_osm_network(
                 )
     w, s, e, n = extract.bbox
     proj = LocalProjection.centred_on(np.array([w, e]), np.array([s, n]))
+    obstacles = _Obstacles.of(extract, opt.unknown_height_m)
     demand = [shapely.point_on_surface(b.footprint) for b in extract.buildings]
     cands = [
         (i, b)
@@ -266,8 +340,11 @@ def build_osm_network(
         pair_bands=(lo, hi),
         zone_bands=(bands[:, 0], bands[:, 1]),
     )
+    own = np.array([i for i, _ in cands], dtype=np.int64)
+    free = pairs[~blocked]
+    by_buildings = obstacles.blocked(proj, (cx, cy), cand_alt, free, own, opt)
     links: list[list[int]] = [[] for _ in cands]
-    for a, b in pairs[~blocked]:
+    for a, b in free[~by_buildings]:
         links[a].append(int(b))
         links[b].append(int(a))
     dlon = np.array([p.x for p in demand])
@@ -289,7 +366,7 @@ def build_osm_network(
     ids = [f"S{k + 1:0{width}d}" for k in range(len(chosen))]
     names = [cands[c][1].name for c in chosen]
     marks.append(time.perf_counter())
-    net = Network.build(
+    build_args: dict[str, Any] = dict(
         name=opt.name or Path(osm_path).name.split(".")[0],
         ids=ids,
         names=names,
@@ -307,6 +384,18 @@ def build_osm_network(
         cruise_altitude_m=opt.cruise_altitude_m,
         ground_elevation_m=opt.ground_elevation_m,
     )
+    net = Network.build(**build_args)
+    cut = 0
+    if opt.building_obstacles:
+        seg = net.segments
+        up = seg.src < seg.dst
+        seg_pairs = np.column_stack([seg.src[up], seg.dst[up]])
+        hit = obstacles.blocked(
+            net.projection, (net.x, net.y), net.altitude_m, seg_pairs, own[chosen], opt
+        )
+        cut = 2 * int(hit.sum())
+        build_args.update(projection=net.projection, explicit_pairs=seg_pairs[~hit])
+        net = Network.build(**build_args)
     marks.append(time.perf_counter())
     geometry_s = marks[-1] - t0
     phases = dict(
@@ -324,6 +413,9 @@ def build_osm_network(
         geometry_s=geometry_s,
         timed_zones=tuple(z[0] for z in zones if z[4]),
         phases_s=phases,
+        links_cut_by_buildings=int(by_buildings.sum()),
+        segments_cut_by_buildings=cut,
+        unknown_height_m=obstacles.unknown_height_m,
     )
 
 
@@ -332,7 +424,12 @@ def build_report(built: OsmBuild) -> dict[str, Any]:
     ex, net = built.extract, built.network
     heights = [b for b in ex.buildings if b.height_m is not None]
     by_tag = sum(b.height_source == "height" for b in heights)
-    by_levels = len(heights) - by_tag
+    by_parts = sum(b.height_source == "building:part" for b in heights)
+    by_levels = len(heights) - by_tag - by_parts
+    raised = sum(
+        b.height_source == "building:part" and b.tag_height_m is not None for b in heights
+    )
+    raised_bottom = sum(b.min_height_m > 0 for b in ex.buildings)
     osm_cats: dict[str, int] = {}
     for z in ex.zones:
         osm_cats[z.category] = osm_cats.get(z.category, 0) + 1
@@ -354,7 +451,15 @@ def build_report(built: OsmBuild) -> dict[str, Any]:
         "buildings_with_height": len(heights),
         "heights_from_height_tag": by_tag,
         "heights_from_levels": by_levels,
+        "heights_from_parts": by_parts,
+        "heights_raised_by_parts": raised,
+        "buildings_with_parts": sum(b.parts > 0 for b in ex.buildings),
+        "orphan_parts": ex.orphan_parts,
+        "buildings_raised_above_ground": raised_bottom,
         "unreadable_heights": ex.bad_heights,
+        "unknown_height_m": round(built.unknown_height_m, 3),
+        "links_cut_by_buildings": built.links_cut_by_buildings,
+        "segments_cut_by_buildings": built.segments_cut_by_buildings,
         "osm_zones": len(ex.zones),
         "osm_zone_categories": osm_cats,
         "osm_zones_clipped": clipped,
@@ -374,8 +479,9 @@ def build_report(built: OsmBuild) -> dict[str, Any]:
     }
     lines = [
         f"read {ex.source}: {len(ex.buildings)} buildings, {len(heights)} with a height "
-        f"({by_tag} from 'height', {by_levels} from 'building:levels'; "
-        f"{ex.bad_heights} unreadable), {len(ex.zones)} OSM no-fly features"
+        f"({by_tag} from 'height', {by_levels} from 'building:levels', {by_parts} from "
+        f"'building:part'; {raised} raised by a taller part; {ex.bad_heights} unreadable), "
+        f"{len(ex.zones)} OSM no-fly features"
         + (f" ({', '.join(f'{k} {v}' for k, v in sorted(osm_cats.items()))})" if osm_cats else "")
         + (f", {clipped} clipped by the extract's edge" if clipped else ""),
     ]
@@ -398,6 +504,13 @@ def build_report(built: OsmBuild) -> dict[str, Any]:
         f"candidates: {built.candidates} rooftops ({built.candidates_in_zones} left out inside "
         "zones at their height)"
     )
+    if built.segments_cut_by_buildings or built.links_cut_by_buildings:
+        lines.append(
+            f"buildings as obstacles ({raised_bottom} raised above the ground, those without "
+            f"a height taken as {built.unknown_height_m:.1f} m): "
+            f"{built.links_cut_by_buildings} candidate links and "
+            f"{built.segments_cut_by_buildings} segments cut"
+        )
     lines.append(
         f"stations: {net.n_stations}, covering {100 * built.covered_fraction:.1f} % of the "
         f"buildings; segments: {net.n_segments}; components: {len(comps)} "
