@@ -394,3 +394,210 @@ def test_cli_export_never_replaces_a_file_unasked(tmp_path, net):
     r = subprocess.run([*cmd, "--overwrite"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert ">CRE " in out.read_text()
+
+
+# ------------------------------------------------------------ plan files carry their context
+def _cli(*args: str):
+    from click.testing import CliRunner
+
+    from skyroute.cli.main import main
+
+    return CliRunner().invoke(main, list(args))
+
+
+@pytest.fixture
+def planned(tmp_path):
+    """A Sydney network file at scale 20 planned on in a 4 m/s wind from 90 deg."""
+    import json
+    import shutil
+    from importlib import resources
+
+    network = tmp_path / "net.geojson"
+    with resources.as_file(resources.files("skyroute").joinpath("data/sydney-cbd.geojson")) as f:
+        shutil.copyfile(f, network)
+    r = _cli("plan", "--network", str(network), "--source", "S01", "--destination", "S20",
+             "--payload-kg", "0.5", "--distance-scale", "20", "--wind-speed", "4",
+             "--wind-from", "90", "--planner", "los", "--json")
+    assert r.exit_code == 0, r.stderr
+    plan_file = tmp_path / "plan.json"
+    plan_file.write_text(r.stdout)
+    return network, plan_file, json.loads(r.stdout)
+
+
+def test_plan_json_records_its_context(planned):
+    import hashlib
+
+    network, _, plans = planned
+    ctx = plans[0]["context"]
+    assert ctx["network"] == {
+        "name": "sydney-cbd",
+        "source": str(network.resolve()),
+        "sha256": hashlib.sha256(network.read_bytes()).hexdigest(),
+    }
+    assert ctx["distance_scale"] == 20.0
+    assert ctx["wind"] == {"speed_mps": 4.0, "from_deg": 90.0}
+    assert (ctx["drone"], ctx["energy_model"]) == ("m200v2", None)
+
+
+def test_export_takes_network_scale_and_wind_from_the_file(planned, tmp_path):
+    _, plan_file, _ = planned
+    out = tmp_path / "a.scn"
+    r = _cli("export", "bluesky", str(plan_file), "--out", str(out))
+    assert r.exit_code == 0, r.stderr
+    text = out.read_text()
+    # the file's wind (4 m/s from 90 deg) is flown, not the default calm
+    assert float(re.search(r"WIND [^,]+,[^,]+,[^,]+,([0-9.]+)", text)[1]) == pytest.approx(
+        4.0 / KNOT_MPS, abs=1e-3
+    )
+    # the same options as the file's are accepted
+    r = _cli("export", "bluesky", str(plan_file), "--out", str(tmp_path / "b.scn"),
+             "--distance-scale", "20", "--wind-speed", "4", "--wind-from", "90")
+    assert r.exit_code == 0, r.stderr
+    # the same content elsewhere (here the embedded copy) is the same network
+    r = _cli("export", "bluesky", str(plan_file), "--out", str(tmp_path / "c.scn"),
+             "--network", "sydney-cbd")
+    assert r.exit_code == 0, r.stderr
+
+
+@pytest.mark.parametrize(
+    ("option", "given", "planned_text"),
+    [
+        (["--distance-scale", "10"], "got 10", "distance scale 20"),
+        (["--wind-speed", "5"], "got 5 m/s", "4 m/s"),
+        (["--wind-from", "180"], "got 180 deg", "90 deg"),
+        (["--network", "OTHER"], "got other.geojson (sha256", "network 'sydney-cbd' (net.geojson"),
+    ],
+)
+def test_options_that_disagree_with_the_file_are_refused(planned, tmp_path, option, given,
+                                                         planned_text):
+    network, plan_file, _ = planned
+    if option[1] == "OTHER":  # the same network with one station's name changed
+        other = tmp_path / "other.geojson"
+        other.write_text(network.read_text().replace('"name": "', '"name": "x', 1))
+        option = [option[0], str(other)]
+    for command in (["export", "bluesky", str(plan_file), "--out", str(tmp_path / "x.scn")],
+                    ["crosscheck", "bluesky", str(plan_file)]):
+        r = _cli(*command, *option)
+        assert r.exit_code == 2, r.stdout
+        (line,) = r.stderr.strip().splitlines()
+        assert line.startswith(f"error: {option[0]}: {given}")
+        assert planned_text in line
+    assert not (tmp_path / "x.scn").exists()
+
+
+def test_a_changed_or_moved_network_is_refused(planned, tmp_path):
+    network, plan_file, _ = planned
+    network.write_text(network.read_text().replace('"S20"', '"S20"', 1) + "\n")
+    r = _cli("export", "bluesky", str(plan_file), "--out", str(tmp_path / "x.scn"))
+    assert r.exit_code == 2
+    assert "has changed since; give that network with --network" in r.stderr
+    network.unlink()
+    r = _cli("export", "bluesky", str(plan_file), "--out", str(tmp_path / "x.scn"))
+    assert r.exit_code == 2
+    assert "is no longer there" in r.stderr
+
+
+def test_a_wind_file_is_recorded_by_its_hash(tmp_path):
+    import json
+
+    wind = tmp_path / "wind.csv"
+    wind.write_text("time_s,speed_mps,from_deg\n0,3,45\n")
+    r = _cli("plan", "--source", "S01", "--destination", "S20", "--payload-kg", "0.5",
+             "--wind-file", str(wind), "--planner", "los", "--json")
+    assert r.exit_code == 0, r.stderr
+    plan_file = tmp_path / "plan.json"
+    plan_file.write_text(r.stdout)
+    assert json.loads(r.stdout)[0]["context"]["wind"]["file"] == str(wind.resolve())
+    other = tmp_path / "other.csv"
+    other.write_text("time_s,speed_mps,from_deg\n0,9,45\n")
+    r = _cli("export", "bluesky", str(plan_file), "--out", str(tmp_path / "x.scn"),
+             "--wind-file", str(other))
+    assert r.exit_code == 2
+    assert r.stderr.startswith("error: --wind-file: got ")
+    assert "other.csv (sha256" in r.stderr
+    assert "the wind file wind.csv (sha256" in r.stderr
+    r = _cli("export", "bluesky", str(plan_file), "--out", str(tmp_path / "x.scn"))
+    assert r.exit_code == 0, r.stderr
+
+
+# ------------------------------------------------------------ the network's altitudes, the type
+def test_drone_types_are_bluesky_own():
+    import json
+    from importlib import util
+
+    from skyroute.io.bluesky_checks import DRONE_TYPES
+
+    spec = util.find_spec("bluesky")
+    if spec is None or spec.origin is None:
+        pytest.skip("bluesky-simulator is not installed")
+    data = Path(spec.origin).parent / "resources/performance/OpenAP/rotor/aircraft.json"
+    table = json.loads(data.read_text())
+    for drone, (code, vmax) in DRONE_TYPES.items():
+        assert table[code]["envelop"]["v_max"] == vmax, drone
+    assert table["M200"]["name"] == "DJI Matrice 200"
+    assert table["M100"]["name"] == "DJI Matrice 100"
+
+
+def test_the_plans_drone_is_flown_as_its_own_type(planned, tmp_path):
+    _, plan_file, _ = planned  # planned with the m200v2
+    out = tmp_path / "a.scn"
+    r = _cli("export", "bluesky", str(plan_file), "--out", str(out))
+    assert r.exit_code == 0, r.stderr
+    assert "type M200" in r.stdout
+    assert re.search(r">CRE SR000001,M200,", out.read_text())
+    from skyroute.io.bluesky_checks import pick_type
+
+    with pytest.raises(ValidationError, match="above the M100's 22 m/s"):
+        pick_type(None, "m100", 22.5)
+    assert pick_type(None, None, 20.0) == "AMZN"  # no drone known: the first fast enough
+
+
+def _under_a_zone(cruise_altitude_m=None):
+    """Two rooftops 10 m and 12 m high, 600 m apart, under a zone closed from 40 to 100 m."""
+    import shapely
+
+    from skyroute.model.airspace import VerticalLimits
+    from skyroute.model.network import Network
+
+    lat0, lon0 = -33.87, 151.2
+    dlon = 1.0 / (111_320.0 * math.cos(math.radians(lat0)))
+    zone = shapely.box(lon0 + 250 * dlon, lat0 - 0.001, lon0 + 350 * dlon, lat0 + 0.001)
+    return Network.build(
+        name="under", ids=["A", "B"], names=["A", "B"],
+        lon=np.array([lon0, lon0 + 600 * dlon]), lat=np.array([lat0, lat0]),
+        altitude_m=np.array([10.0, 12.0]), pads=np.array([1, 1]),
+        zones_lonlat=[("arch", zone, "")],
+        zone_limits=[VerticalLimits(40.0, "AGL", 100.0, "AGL")],
+        clearance_m=20.0, cruise_altitude_m=cruise_altitude_m,
+    )
+
+
+def test_a_zone_band_is_never_entered():
+    net = _under_a_zone()
+    assert net.n_segments == 2  # rooftop to rooftop, under the zone's floor
+    plans = _plans(net, ConstantWind(0.0, 0.0), [("A", "B", 0.0, 0.5)], ["los"])
+    # highest rooftop + 30 m = 42 m: inside the zone's band, refused
+    with pytest.raises(ValidationError, match=r"42 m lies in the band of zone 'arch' \(40 m AGL"):
+        build_scenario(plans, net, ConstantWind(0.0, 0.0))
+    ok = build_scenario(plans, net, ConstantWind(0.0, 0.0), ExportSettings(cruise_altitude_m=30.0))
+    assert ok.cruise_altitude_m == 30.0
+    with pytest.raises(ValidationError, match="A->B crosses"):
+        build_scenario(plans, net, ConstantWind(0.0, 0.0), ExportSettings(cruise_altitude_m=100.0))
+
+
+def test_the_networks_cruise_altitude_is_flown():
+    net = _under_a_zone(cruise_altitude_m=35.0)
+    plans = _plans(net, ConstantWind(0.0, 0.0), [("A", "B", 0.0, 0.5)], ["los"])
+    sc = build_scenario(plans, net, ConstantWind(0.0, 0.0))
+    assert sc.cruise_altitude_m == 35.0
+    cre = next(line for line in sc.text.splitlines() if ">CRE " in line)
+    assert float(cre.split(",")[5]) == pytest.approx(35.0 / 0.3048, abs=0.01)  # feet
+
+
+@needs_bluesky
+def test_dt_is_honoured_from_the_first_step(net, workdir):
+    wind = ConstantWind(0.0, 0.0)
+    plans = _plans(net, wind, [("S01", "S02", 0.0, 0.5)], ["los"])
+    (check,) = crosscheck(plans, net, wind, workdir=workdir, dt_s=0.5)
+    assert check.log["first_step_s"] == pytest.approx(0.5)
+    assert check.log["dt_s"] == 0.5

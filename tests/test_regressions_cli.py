@@ -35,7 +35,8 @@ def _cli(*args: str) -> list[dict]:
 
 
 def _strip(d: dict) -> dict:
-    return {k: v for k, v in d.items() if k != "compute_ms"}
+    # the CLI also records the plan's context (tests/test_bluesky.py checks it)
+    return {k: v for k, v in d.items() if k not in ("compute_ms", "context")}
 
 
 def _lib(planner: str, *, scale: float = 50.0, drone: str = "m200v2", payload: float = 1.0,

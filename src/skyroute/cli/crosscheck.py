@@ -85,7 +85,7 @@ def crosscheck_bluesky(
 
     output_file(json_out, overwrite, "--json", (".json",))
     is_dir = source.is_dir()
-    plans, net, wind = load_input(
+    plans, net, wind, drone = load_input(
         source, is_dir, network_path, distance_scale, wind_speed, wind_from, wind_file, planner_name
     )
     if max_deliveries is not None:
@@ -99,7 +99,9 @@ def crosscheck_bluesky(
                 kept.append(p)
                 count[name] = count.get(name, 0) + 1
         plans = kept
-    settings = settings_from(cruise_altitude_m, separation_m, vertical_separation_m, bank_deg)
+    settings = settings_from(
+        cruise_altitude_m, separation_m, vertical_separation_m, bank_deg, drone
+    )
     checks = run_check(plans, net, wind, settings, workdir, dt_s)
     legs_wanted = (not is_dir) if show_legs is None else show_legs
     report: list[dict[str, Any]] = []

@@ -59,7 +59,7 @@ def export_bluesky(
     output_file(out, overwrite, "--out", (".scn",))
     source = plan_file if plan_file is not None else experiment_dir
     assert source is not None
-    plans, net, wind = load_input(
+    plans, net, wind, drone = load_input(
         source,
         experiment_dir is not None,
         network_path,
@@ -75,7 +75,9 @@ def export_bluesky(
             f"planner: {source} holds plans of {len(names)} planners ({', '.join(names)}); "
             "choose one with --planner (each planner's plans are a separate fleet)"
         )
-    settings = settings_from(cruise_altitude_m, separation_m, vertical_separation_m, bank_deg)
+    settings = settings_from(
+        cruise_altitude_m, separation_m, vertical_separation_m, bank_deg, drone
+    )
     scenario = build_scenario(plans, net, wind, settings)
     atomic_write_text(out, scenario.text)
     click.echo(

@@ -166,10 +166,15 @@ def plan_cmd(
 ) -> None:
     """Plan one delivery with one planner or all of them.
 
+    --json and --html record with every plan what it was planned on (network name and
+    content hash, distance scale, wind or wind file hash, drone, energy model), which
+    'skyroute export bluesky' and 'crosscheck bluesky' read back.
+
     compute [ms] is each planner's own wall time. The planners' numba kernels are compiled
     (once after an install, about 20 s, with a note on a terminal) or loaded from numba's
     cache before any planner runs, so that time is in no plan's compute time.
     """
+    from skyroute.io.plans_json import plan_context
     from skyroute.model.evaluate import Context
     from skyroute.model.request import Request, validate_request
     from skyroute.planners import get_planner, planner_names
@@ -210,6 +215,17 @@ def plan_cmd(
                 )
     for note in skipped.values():
         click.echo(f"note: {note}", err=True)
+    context = plan_context(
+        network_path=network_path,
+        network_name=net.name,
+        distance_scale=distance_scale,
+        wind_speed=wind_speed,
+        wind_from=wind_from,
+        wind_file=wind_file,
+        drone=spec.name,
+        energy_model=energy_model,
+    )
+    dicts = [{**plan_dict(p), "context": context} for p in plans]
     if map_path:
         from skyroute.viz.maps import network_map
 
@@ -227,10 +243,10 @@ def plan_cmd(
             max_payload_kg=spec.max_payload_kg,
             outlines=outline_data,
         )
-        page = render_page(data, mode="standalone", plans=[plan_dict(p) for p in plans])
+        page = render_page(data, mode="standalone", plans=dicts)
         atomic_write_text(html_path, page)
     if as_json:
-        click.echo(json.dumps([plan_dict(p) for p in plans], indent=1))
+        click.echo(json.dumps(dicts, indent=1))
         return
     _print_plans(plans, spec.capacity_j, skipped)
     if success_probability is not None:

@@ -16,8 +16,11 @@ What the scenario says, and why
   planned departure. Take-off and landing (vertical) phases are not flown: skyroute's
   flight times do not contain them either.
 * **Waypoints** are the stations of the run (``ADDWPT``, fly-over, so the drone passes over each
-  station) at one **cruise altitude** for the whole fleet: the highest rooftop plus
-  :data:`CRUISE_CLEARANCE_M`, unless given.
+  station) at one **cruise altitude** for the whole fleet: the one given, else the network's
+  own cruise altitude (the altitude its segments were cut at, buildings and zones), else the
+  highest rooftop plus :data:`CRUISE_CLEARANCE_M`. A zone's band is never entered: an
+  altitude inside the band of a zone that a flown segment crosses is refused
+  (:func:`~skyroute.io.bluesky_checks.check_zone_bands`), never climbed over.
 * **Positions at distance scale.** A plan made at ``distance_scale`` s flies segments s times
   longer than the map's; the stations are placed at s times their offset from the network's
   projection centre (azimuthal equidistant, so distances and headings from the plans hold).
@@ -35,10 +38,12 @@ What the scenario says, and why
 * **Wind**: one uniform field (``WIND`` at the network centre, direction it blows from, knots),
   replaced at every change of a wind series (``DEL WIND`` then ``WIND``); skyroute prices a leg
   with the wind at its departure, BlueSky flies it in the wind of the moment.
-* **Drone type**: BlueSky's OpenAP rotorcraft (its ``M600``, DJI Matrice 600, 18 m/s, or
-  ``AMZN``, 44 m/s). BlueSky's rotorcraft kinematics use only the type's speed envelope, a
-  vertical-speed limit and a fixed 3.5 m/s^2 acceleration, so the type is chosen as the first of
-  :data:`ROTOR_TYPES` whose speed limit covers the fastest leg's airspeed.
+* **Drone type**: the drone's own BlueSky type where BlueSky has one (``DRONE_TYPES``:
+  ``M200`` for the m200v2, ``M100`` for the m100; a leg faster than its speed limit is
+  refused), else BlueSky's OpenAP rotorcraft ``M600`` (DJI Matrice 600, 18 m/s) or ``AMZN``
+  (44 m/s), the first of ``ROTOR_TYPES`` whose speed limit covers the fastest leg's
+  airspeed. BlueSky's rotorcraft kinematics use only the type's speed envelope, a
+  vertical-speed limit and a fixed 3.5 m/s^2 acceleration.
 * **Conflict detection**: state-based, with the protected zone of :data:`SEPARATION_M`
   horizontally and :data:`VERTICAL_SEPARATION_M` vertically (``ZONER``, ``ZONEDH``) and a short
   look-ahead, so BlueSky reports losses of separation between drones.
@@ -57,6 +62,7 @@ from typing import Any
 import numpy as np
 
 from skyroute.errors import ValidationError
+from skyroute.io.bluesky_checks import check_zone_bands, pick_type
 from skyroute.io.plans_json import plan_number, plan_runs
 from skyroute.model.atmosphere import isa_pressure_density, tas_to_cas
 from skyroute.model.network import Network
@@ -88,10 +94,6 @@ VERTICAL_SEPARATION_M = 15.0
 LOOKAHEAD_S = 10.0
 """Conflict-detection look-ahead given to BlueSky [s] (losses of separation do not depend on it)."""
 
-ROTOR_TYPES: tuple[tuple[str, float], ...] = (("M600", 18.0), ("AMZN", 44.0))
-"""BlueSky OpenAP rotorcraft types and their speed limits [m/s], in order of preference."""
-
-
 @dataclass(frozen=True, slots=True)
 class ExportSettings:
     """Choices of a BlueSky export.
@@ -104,12 +106,15 @@ class ExportSettings:
         :data:`MAX_CRUISE_ALTITUDE_M`] (checked by :func:`build_scenario`, which knows the
         network).
     aircraft_type
-        BlueSky type; ``None``: the first of :data:`ROTOR_TYPES` fast enough.
+        BlueSky type; ``None``: the drone's own (``DRONE_TYPES``), else the first of
+        ``ROTOR_TYPES`` fast enough.
     separation_m, vertical_separation_m
         Protected zone of the conflict detection [m].
     bank_deg
         ``None``: pivot at fly-through stations like skyroute's model; else fly BlueSky's
         banked turns at this bank limit [deg].
+    drone
+        Catalogue name of the drone the plans were made for (None: unknown).
     """
 
     cruise_altitude_m: float | None = None
@@ -117,6 +122,7 @@ class ExportSettings:
     separation_m: float = SEPARATION_M
     vertical_separation_m: float = VERTICAL_SEPARATION_M
     bank_deg: float | None = None
+    drone: str | None = None
 
     def __post_init__(self) -> None:
         for name in ("separation_m", "vertical_separation_m"):
@@ -300,18 +306,6 @@ def _scaled_positions(network: Network) -> tuple[np.ndarray, np.ndarray]:
     return lat, lon
 
 
-def _pick_type(settings: ExportSettings, fastest_mps: float) -> str:
-    if settings.aircraft_type is not None:
-        return settings.aircraft_type
-    for name, vmax in ROTOR_TYPES:
-        if fastest_mps <= vmax:
-            return name
-    raise ValidationError(
-        f"airspeed: the fastest leg needs {fastest_mps:.1f} m/s, above every BlueSky rotorcraft "
-        f"type's limit ({', '.join(f'{n} {v:g} m/s' for n, v in ROTOR_TYPES)})"
-    )
-
-
 def _fmt_time(t_s: float) -> str:
     t = max(t_s, 0.0)
     hours = int(t // 3600)
@@ -375,6 +369,9 @@ def build_scenario(
     roof = float(np.max(network.altitude_m))
     if settings.cruise_altitude_m is not None:
         altitude = float(settings.cruise_altitude_m)
+        check_cruise_altitude(altitude, roof)
+    elif network.cruise_altitude_m is not None:
+        altitude = float(network.cruise_altitude_m)
         check_cruise_altitude(altitude, roof)
     else:
         altitude = roof + CRUISE_CLEARANCE_M
@@ -455,8 +452,9 @@ def build_scenario(
                 legs=tuple(legs),
             )
         )
+    check_zone_bands(network, {(a.origin, a.target) for c in aircraft for a in c.legs}, altitude)
     fastest = max(leg.tas_mps for a in aircraft for leg in a.legs)
-    actype = _pick_type(settings, fastest)
+    actype = pick_type(settings.aircraft_type, settings.drone, fastest)
     scenario = Scenario(
         text="",
         aircraft=tuple(aircraft),

@@ -102,8 +102,10 @@ def run(scenario: Path, manifest: dict[str, Any], workdir: Path, dt: float) -> d
     los_done: list[dict[str, Any]] = []
     present: set[str] = set()
     steps = 0
+    first_step_s = math.nan
     wall0 = time.perf_counter()
     bs.sim.step()  # process the IC command
+    simtime.setdt(dt)  # IC resets the simulation, and with it the time step: set it again
     while True:
         t_before = float(bs.sim.simt)
         scentime, _ = stackbase.get_scendata()
@@ -122,6 +124,8 @@ def run(scenario: Path, manifest: dict[str, Any], workdir: Path, dt: float) -> d
         bs.sim.step()
         steps += 1
         t = float(bs.sim.simt)
+        if steps == 1:
+            first_step_s = t - t_before
         ids = list(bs.traf.id)
         now = set(ids)
         for cs in now - present:
@@ -164,6 +168,7 @@ def run(scenario: Path, manifest: dict[str, Any], workdir: Path, dt: float) -> d
     return {
         "bluesky_version": _version(),
         "dt_s": dt,
+        "first_step_s": first_step_s,
         "steps": steps,
         "sim_end_s": float(bs.sim.simt),
         "wall_s": time.perf_counter() - wall0,
