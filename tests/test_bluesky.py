@@ -556,7 +556,7 @@ def _under_a_zone(cruise_altitude_m=None):
     """Two rooftops 10 m and 12 m high, 600 m apart, under a zone closed from 40 to 100 m."""
     import shapely
 
-    from skyroute.model.airspace import VerticalLimits
+    from skyroute.model.vertical_limits import VerticalLimits
     from skyroute.model.network import Network
 
     lat0, lon0 = -33.87, 151.2

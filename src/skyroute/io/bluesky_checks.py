@@ -55,7 +55,7 @@ def check_zone_bands(network: Network, flown: set[tuple[str, str]], altitude_m: 
 
     The export never climbs over or dives under a zone: the fleet flies one altitude, so a
     segment whose line meets a zone (grown by the network's clearance) must be flown outside
-    that zone's band (closed, as :func:`skyroute.model.airspace.bands_meet`).
+    that zone's band (closed, as :func:`skyroute.model.vertical_limits.bands_meet`).
 
     Raises
     ------

@@ -12,7 +12,7 @@ distance along it [m], ``0 <= s <= L``. Its altitude [m above ground] is:
   to ``alt_v``.
 
 Over the whole segment this profile fills exactly the band of
-:func:`skyroute.model.airspace.segment_bands`, ``[min(alt_u, alt_v, c), max(alt_u, alt_v, c)]``;
+:func:`skyroute.model.vertical_limits.segment_bands`, ``[min(alt_u, alt_v, c), max(alt_u, alt_v, c)]``;
 the zones' test and this one agree on what a segment occupies.
 
 Clearance
