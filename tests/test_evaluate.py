@@ -314,3 +314,64 @@ def test_assigning_the_wind_clears_prices_and_memo(m100) -> None:
     assert ctx.cached_prices(0.0, 0.0) is None
     assert ctx.memo("k", lambda: 2) == 2
     assert not (ctx.prices(0.0, 0.0).energy_j == calm.energy_j).all()
+
+
+# --- core rules, each seen failing with its bug put back (docs/testing.md, "rules") ---------
+
+
+def test_a_pad_wait_counts_in_the_delivery_time(m100) -> None:
+    # 6 km legs at 10 m/s: 600 s each. L1's only pad is busy until 5000 s, so the drone lands
+    # at 700 s, waits 4300 s, charges back to full (linear, 2400 s for a full charge) and
+    # flies the last leg from 5000 s + charge.
+    net = line_network(6000.0, n=3)
+    cal = MemoryPadCalendar.for_network(net.pads)
+    cal.reserve(1, 0, 0.0, 5000.0)
+    req = Request("r", "L0", "L2", 100.0, 0.0)
+    plan = evaluate(Context(net, m100, calendar=cal), req, [0, 1, 2], {1: 1.0})
+    charge = (_segment_energy(m100, 6000.0, 0.0) + m100.takeoff_j + m100.landing_j) / (
+        m100.capacity_j) * 2400.0
+    assert plan.delivered
+    assert plan.stops[0].wait_s == pytest.approx(4300.0)
+    assert plan.flights[1].depart_s == pytest.approx(5000.0 + charge)
+    assert plan.arrival_s == pytest.approx(5600.0 + charge)
+    assert plan.delivery_time_s == pytest.approx(600.0 + 4300.0 + charge + 600.0)
+
+
+@pytest.mark.parametrize(("below", "delivered"), [(1e-11, True), (1e-7, False)])
+def test_the_reserve_check_has_a_rounding_slack_only(m100, below, delivered) -> None:
+    # A battery whose usable part falls short of the leg by `below` of its capacity: an
+    # arrival a rounding error under the reserve is accepted, one 1e-7 under it is not.
+    import dataclasses
+
+    net = line_network(2000.0, n=2)
+    e = _segment_energy(m100, 2000.0, 0.0) + m100.takeoff_j + m100.landing_j
+    usable = 1.0 - m100.reserve_fraction
+    drone = dataclasses.replace(m100, battery_wh=e / (usable + below) / 3600.0)
+    plan = evaluate(Context(net, drone), Request("r", "L0", "L1", 0.0, 0.0), [0, 1])
+    assert plan.flights[0].soc_after == pytest.approx(m100.reserve_fraction - below, abs=1e-12)
+    assert plan.flights[0].soc_after < m100.reserve_fraction
+    assert plan.delivered is delivered
+    if not delivered:
+        assert plan.reason == ("battery depletion: L0->L1 arrives at SoC 0.200, below the "
+                               "reserve 0.200")
+
+
+def test_single_segment_prices_follow_the_wind_state(m100) -> None:
+    # 40 stations: few segments asked for, so each is priced on its own. Calm until 100 s,
+    # then a northerly of 8 m/s: the northbound L0->L1 priced after 100 s is a headwind leg
+    # and must not reuse the calm price cached before.
+    from skyroute.model.wind import WindSeries
+
+    net = line_network(2000.0, n=40)
+    ctx = Context(net, m100, WindSeries((0.0, 100.0), (0.0, 8.0), (0.0, 0.0)))
+    k = net.segment_index(0, 1)
+    calm = ctx.segment(0.0, 0.0, k)
+    windy = ctx.segment(0.0, 200.0, k)
+    assert ctx.cached_prices(0.0, 200.0) is None  # priced one segment at a time
+    assert calm[1] == pytest.approx(_segment_energy(m100, 2000.0, 0.0))
+    assert windy[1] == pytest.approx(_segment_energy(m100, 2000.0, 0.0, speed=8.0, frm=0.0))
+    assert windy[1] > 1.1 * calm[1]
+    assert windy[3] == pytest.approx(180.0)
+    # and a later request's plan is priced under its own wind
+    late = evaluate(ctx, Request("b", "L0", "L1", 200.0, 0.0), [0, 1])
+    assert late.energy_j == pytest.approx(windy[1] + m100.takeoff_j + m100.landing_j)

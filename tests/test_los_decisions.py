@@ -152,3 +152,38 @@ def test_the_next_hop_is_scored_at_the_real_departure_time(m100, hover) -> None:
     blocked.reserve(2, 0, 0.0, 50_000.0)
     assert get_planner("los").plan(Context(net, m100, calendar=blocked), req).route == (
         "A0", "A1", "A3", "A4")
+
+
+def _scaled_fork(scale: float) -> Network:
+    # A0 has two neighbours 1 km away: A1 on the way to A4 (2 km from it in a straight line,
+    # through A3) and A2 to the side (sqrt(10) km from A4); flown at `scale`
+    return _network([(0.0, 0.0), (0.0, 1000.0), (1000.0, 0.0), (0.0, 2000.0), (0.0, 3000.0)],
+                    1100.0).scaled(scale)
+
+
+@pytest.mark.parametrize("scale", [1.0, 5.0, 50.0])
+def test_time_to_go_is_the_scaled_straight_line_over_the_cruise_speed(m100, scale) -> None:
+    from skyroute.planners.los import LosPlanner
+
+    ctx = Context(_scaled_fork(scale), m100)
+    req = Request("r", "A0", "A4", 0.0, 0.0)
+    ett = LosPlanner().time_to_go_s(ctx, req, 2, 4, 0.0)
+    assert ett == pytest.approx(math.hypot(1000.0, 3000.0) * scale / 10.0, rel=1e-6)
+    assert LosPlanner().time_to_go_s(ctx, req, 1, 4, 0.0) == pytest.approx(200.0 * scale,
+                                                                          rel=1e-6)
+
+
+def test_the_time_to_go_term_is_flown_at_the_distance_scale(m100) -> None:
+    # At scale 5 both hops from A0 take 500 s and the same recharge; A1's pad is busy until
+    # 800 s, a 300 s wait. Scores: A1 500 + rt + 300 + 1000 (10 km to go at 10 m/s), A2
+    # 500 + rt + 0 + 1581: A1 wins. Had the time to go been the unscaled distance (200 s and
+    # 316 s), A2 would win and strand the drone (A2's only neighbour is A0).
+    net = _scaled_fork(5.0)
+    cal = MemoryPadCalendar.for_network(net.pads)
+    cal.reserve(1, 0, 0.0, 800.0)
+    plan = get_planner("los").plan(Context(net, m100, calendar=cal),
+                                   Request("r", "A0", "A4", 0.0, 0.0))
+    assert plan.delivered, plan.reason
+    assert plan.route == ("A0", "A1", "A3", "A4")
+    assert _stops(plan) == ["A1", "A3"]
+    assert plan.stops[0].wait_s == pytest.approx(300.0)

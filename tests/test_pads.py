@@ -210,12 +210,62 @@ def test_background_traffic_count_owner_and_default_mean() -> None:
     assert list(same.reservations()) == res
 
 
-def test_background_traffic_starts_mid_charge_on_some_pads() -> None:
-    # At u = 0.5 a fair share of pads are already charging at the window start, and those
-    # charges are partly done (mean remaining time well under the mean charge).
-    mean = 1800.0
-    cal = MemoryPadCalendar.for_network([100] * 10)
-    add_background_traffic(cal, 0, 0.5, (0.0, 20_000.0), mean_charge_s=mean)
-    first = [r for r in cal.reservations() if r.start_s == 0.0]
-    assert 0.26 <= len(first) / 1000 <= 0.56
-    assert float(np.mean([r.end_s for r in first])) < 0.75 * mean
+def _background_pads(u: float, mean: float, horizon: tuple[float, float]):
+    """Per pad, its background reservations: 10 seeds x 2000 pads."""
+    pads = []
+    for seed in range(10):
+        cal = MemoryPadCalendar.for_network([100] * 20)
+        add_background_traffic(cal, seed=seed, utilisation=u, horizon_s=horizon,
+                               mean_charge_s=mean)
+        by_pad: dict[tuple[int, int], list] = {}
+        for r in cal.reservations():
+            by_pad.setdefault((r.station, r.pad), []).append(r)
+        pads.extend(by_pad.get((v, p), []) for v in range(20) for p in range(100))
+    return pads
+
+
+@pytest.mark.parametrize("u", [0.2, 0.5, 0.8])
+def test_background_traffic_starts_in_steady_state(u) -> None:
+    # In steady state every pad is busy with probability u at any time, independently of the
+    # other pads, so the number busy at a fixed time is binomial(n, u): at the window start
+    # and at later times it must lie in the binomial 99.9 % interval.
+    from scipy import stats
+
+    mean, t0 = 1200.0, 5000.0
+    pads = _background_pads(u, mean, (t0, t0 + 4 * mean))
+    n = len(pads)
+    assert n == 20_000
+    lo, hi = stats.binom.interval(0.999, n, u)
+    for at in (t0, t0 + 0.3 * mean, t0 + 0.7 * mean, t0 + 1.2 * mean, t0 + 3 * mean):
+        busy = sum(any(r.start_s <= at < r.end_s for r in res) for res in pads)
+        assert lo <= busy <= hi, (at - t0, busy / n)
+
+
+@pytest.mark.parametrize("u", [0.2, 0.5, 0.8])
+def test_background_traffic_residual_times_at_the_window_start(u) -> None:
+    # A pad busy at the window start has the equilibrium remaining busy time, density 1/m on
+    # [0, m/2] and (3m/2 - r)/m^2 on [m/2, 3m/2] for busy lengths uniform on [m/2, 3m/2];
+    # an idle pad's first charge starts after an exponential time with the idle mean
+    # m (1 - u)/u. Kolmogorov-Smirnov, significance 0.001 (the window is long enough that no
+    # first charge is cut at its end; the idle times are tested given that they end inside
+    # the window).
+    from scipy import stats
+
+    mean, t0 = 1200.0, 5000.0
+    window = 3 * mean
+    pads = _background_pads(u, mean, (t0, t0 + window))
+    remaining = np.array([res[0].end_s - t0 for res in pads if res and res[0].start_s == t0])
+    idle = np.array([res[0].start_s - t0 for res in pads if res and res[0].start_s > t0])
+    censored = sum(not res for res in pads)  # idle over the whole window
+
+    def equilibrium_cdf(r):
+        r = np.clip(r, 0.0, 1.5)
+        return np.where(r <= 0.5, r, 0.5 + 1.5 * (r - 0.5) - (r**2 - 0.25) / 2.0)
+
+    assert remaining.size + idle.size + censored == len(pads)
+    assert stats.kstest(remaining / mean, equilibrium_cdf).pvalue > 1e-3
+    assert remaining.mean() / mean == pytest.approx(13 / 24, abs=0.02)
+    # the first start of an idle pad, given that it falls in the window
+    idle_at_start = stats.expon(scale=mean * (1 - u) / u)
+    inside = idle_at_start.cdf(window)
+    assert stats.kstest(idle, lambda x: idle_at_start.cdf(x) / inside).pvalue > 1e-3

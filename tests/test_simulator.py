@@ -115,3 +115,28 @@ def test_contexts_per_wind_and_planner(m100) -> None:
     priced = xa.prices(0.0, 0.0)
     assert ya.cached_prices(0.0, 0.0) is priced  # contexts of one wind share their prices
     assert yb.cached_prices(0.0, 0.0) is None
+
+
+def test_commit_reserves_the_pad_from_the_charge_start_not_the_landing(m100) -> None:
+    # L1's only pad is held by another operator until 5000 s; the drone lands at 600 s and
+    # waits landed, so its own reservation runs from 5000 s to its departure. Committed into
+    # the calendar it was planned on (the other reservation there) and into an empty one.
+    from skyroute.model.evaluate import Context
+
+    net = line_network(6000.0, n=3)
+    cal = MemoryPadCalendar.for_network(net.pads)
+    cal.reserve(1, 0, 0.0, 5000.0, owner="other")
+    plan = evaluate(Context(net, m100, calendar=cal), Request("r", "L0", "L2", 0.0, 0.0),
+                    [0, 1, 2], {1: 1.0})
+    stop = plan.stops[0]
+    assert stop.arrive_s == pytest.approx(600.0)
+    assert stop.charge_start_s == 5000.0
+    assert commit(cal, net, plan) == 1
+    assert [(r.start_s, r.end_s, r.owner) for r in cal.reservations()] == [
+        (0.0, 5000.0, "other"), (5000.0, stop.depart_s, "r")]
+    empty = MemoryPadCalendar.for_network(net.pads)
+    commit(empty, net, plan)
+    assert [(r.station, r.pad, r.start_s, r.end_s) for r in empty.reservations()] == [
+        (1, 0, 5000.0, stop.depart_s)]
+    # the pad is free for others while the drone waits
+    assert empty.earliest_start(1, 600.0, 4400.0) == (600.0, 0)

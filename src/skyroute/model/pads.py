@@ -284,8 +284,8 @@ def add_background_traffic(
     Each pad alternates idle and busy periods: busy periods are uniform in
     ``[0.5, 1.5] * mean_charge_s``, idle periods exponential with mean
     ``mean_charge_s * (1 - u) / u``, so drones of other operators arrive as a Poisson stream
-    and the long-run busy fraction is ``u``. The process starts in steady state (a random
-    phase) at ``horizon_s[0]``.
+    and the long-run busy fraction is ``u``. Every pad starts in steady state at
+    ``horizon_s[0]`` (see Notes), so the busy share is ``u`` at every time of the window.
 
     Parameters
     ----------
@@ -304,6 +304,24 @@ def add_background_traffic(
     -------
     int
         Number of reservations added.
+
+    Notes
+    -----
+    A pad is an alternating renewal process with busy lengths ``B`` (mean ``m``) and idle
+    lengths ``I`` (mean ``m (1 - u) / u``). Seen at a time far from its start, it is busy with
+    probability ``E[B] / (E[B] + E[I]) = u``. Given busy, the busy period in progress is
+    length-biased, with density ``b f_B(b) / m`` (long periods cover more time), and the time
+    already spent in it is uniform over its length, so the remaining busy time ``R`` has the
+    equilibrium density ``P(B > r) / m`` (Cox, *Renewal Theory*, 1962; Ross, *Stochastic
+    Processes*, 2nd ed., 1996, chapter 3). For ``B`` uniform on ``[m/2, 3m/2]`` the
+    length-biased density is ``b / m^2`` there, with distribution function
+    ``(b^2 - m^2/4) / (2 m^2)``, inverted as ``b = m sqrt(1/4 + 2 v)`` for ``v`` uniform on
+    [0, 1); then ``R = U b`` with ``U`` uniform on [0, 1), so ``R`` has density ``1/m`` on
+    ``[0, m/2]`` and ``(3m/2 - r) / m^2`` on ``[m/2, 3m/2]`` (mean ``13 m / 24``). Given
+    idle, the remaining idle time is exponential with the idle mean, the exponential being
+    memoryless. The periods after the first are drawn afresh. Starting each pad this way makes
+    the process stationary from ``horizon_s[0]`` on: the busy share is ``u`` at the window
+    start and at every later time.
     """
     if not 0.0 <= utilisation < 1.0:
         raise ValidationError(f"utilisation: got {utilisation!r}, expected a value in [0, 1)")
@@ -317,17 +335,30 @@ def add_background_traffic(
     added = 0
     for station in range(calendar.station_count()):
         for pad in range(calendar.pad_count(station)):
-            # Random phase: busy with probability u at t0.
-            t = (
-                t0 - rng.uniform(0.0, 1.5 * mean_charge_s)
-                if rng.random() < utilisation
-                else t0 + rng.exponential(mean_idle)
-            )
+            t, length = _initial_phase(rng, utilisation, mean_charge_s, mean_idle)
+            t += t0
             while t < t1:
-                length = rng.uniform(0.5, 1.5) * mean_charge_s
                 start, end = max(t, t0), min(t + length, t1)
                 if end > start:
                     calendar.reserve(station, pad, start, end, owner="background")
                     added += 1
                 t = t + length + rng.exponential(mean_idle)
+                length = rng.uniform(0.5, 1.5) * mean_charge_s
     return added
+
+
+def _initial_phase(
+    rng: np.random.Generator, utilisation: float, mean_charge_s: float, mean_idle_s: float
+) -> tuple[float, float]:
+    """Start of a pad's first busy period relative to the window start [s], and its length [s].
+
+    Busy at the window start with probability ``utilisation``: the busy period in progress is
+    drawn length-biased and the window start falls uniformly inside it, so the start is
+    negative. Otherwise the first busy period starts after an exponential idle time. See
+    :func:`add_background_traffic`, Notes.
+    """
+    if rng.random() < utilisation:
+        length = mean_charge_s * math.sqrt(0.25 + 2.0 * rng.random())
+        remaining = rng.random() * length
+        return remaining - length, length
+    return rng.exponential(mean_idle_s), rng.uniform(0.5, 1.5) * mean_charge_s
