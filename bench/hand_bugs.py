@@ -139,6 +139,28 @@ BUGS = [
     Bug("network accepts mismatched lengths", "model/network.py",
         "            if shape != (n,):", "            if len(shape) != 1:",
         "test_regressions_model.py::test_mismatched_station_inputs_are_refused"),
+    # core rules pinned in their own module's tests (docs/testing.md)
+    Bug("pad wait left out of the delivery time", "model/evaluate.py",
+        "            t, soc = stop.depart_s, stop.soc_after",
+        "            t, soc = stop.arrive_s + stop.charge_s, stop.soc_after",
+        "test_evaluate.py::test_a_pad_wait_counts_in_the_delivery_time"),
+    Bug("reserve check without slack", "model/evaluate.py",
+        "        if soc_after < reserve - SOC_TOLERANCE:", "        if soc_after < reserve:",
+        "test_evaluate.py::test_the_reserve_check_has_a_rounding_slack_only"),
+    Bug("single-segment cache ignores wind state (module test)", "model/evaluate.py",
+        "single = self._single.setdefault(key, {})",
+        "single = self._single.setdefault((key[0], 0), {})",
+        "test_evaluate.py::test_single_segment_prices_follow_the_wind_state"),
+    Bug("straight line without the distance scale", "model/network.py",
+        "self.y[v] - self.y[u])) * self.distance_scale", "self.y[v] - self.y[u]))",
+        "test_los_decisions.py::test_the_time_to_go_term_is_flown_at_the_distance_scale"),
+    Bug("pad reserved from the landing", "simulation/simulator.py",
+        "            stop.charge_start_s,\n", "            stop.arrive_s,\n",
+        "test_simulator.py::test_commit_reserves_the_pad_from_the_charge_start_not_the_landing"),
+    Bug("relative wind sign flipped", "model/wind.py",
+        "wrap_deg(theta - np.degrees(np.asarray(heading_rad, dtype=np.float64)))",
+        "wrap_deg(np.degrees(np.asarray(heading_rad, dtype=np.float64)) - theta)",
+        "test_wind.py::test_relative_wind_sign_reaches_the_energy_model"),
 ]
 
 

@@ -75,8 +75,14 @@ def test_air_speed_policy_and_other_energy_models(sydney, m100) -> None:
     b = get_planner("optimal", engine="numba").plan(
         Context(ctx.network, drone, ctx.wind, ctx.calendar), req
     )
-    assert a.status == b.status
+    # a delivery with a stop, so that the engines have something to agree on
+    assert a.delivered, a.reason
+    assert a.n_stops >= 1
+    assert b.delivered, b.reason
+    check_plan(ctx, a)
     assert a.delivery_time_s == pytest.approx(b.delivery_time_s, abs=1e-6)
+    for plan in (a, b):
+        assert plan.arrival_s == pytest.approx(plan.extra["label_arrival_s"], abs=1e-6)
 
 
 def test_revisits_a_node_when_that_is_faster(m100) -> None:
@@ -164,15 +170,21 @@ def test_wind_series_prices_legs_at_their_departure(m100) -> None:
             assert plan.delivery_time_s <= other.delivery_time_s + 1e-6, name
 
 
-def test_custom_charging_curve_uses_the_reference_engine(sydney, m200) -> None:
+def test_custom_charging_curve_uses_the_reference_engine(sydney, m200, monkeypatch) -> None:
+    """A charging curve the compiled engine does not know is planned by the Python engine, and
+    its answer is held to what that engine does not compute itself: the evaluator's arrival
+    (charged by the curve), the other planners, and, for a custom curve that is linear, the
+    compiled engine with the built-in linear curve."""
     import dataclasses
 
     from skyroute.model.charging import LinearCharging
+    from skyroute.planners import _optimal_numba
 
     @dataclasses.dataclass(frozen=True)
     class SlowTail:
-        """Linear to 80 %, then half as fast."""
+        """Linear to ``knee``, then half as fast (``knee`` 1: linear)."""
 
+        knee: float = 0.8
         full_charge_s: float = 2400.0
 
         @property
@@ -185,19 +197,41 @@ def test_custom_charging_curve_uses_the_reference_engine(sydney, m200) -> None:
 
         def charge_time_s(self, soc_from: float, soc_to: float) -> float:
             def t(s: float) -> float:
-                return s * self.full_charge_s + max(s - 0.8, 0.0) * self.full_charge_s
+                return (s + max(s - self.knee, 0.0)) * self.full_charge_s
             return max(t(soc_to) - t(soc_from), 0.0)
 
         def to_dict(self) -> dict:
             return {"model": "slow-tail"}
 
+    def no_compiled_engine(*args, **kwargs):
+        raise AssertionError("the compiled engine was asked to plan a custom charging curve")
+
     drone = dataclasses.replace(m200, charging=SlowTail())
-    ctx, req = _state(sydney.scaled(50), drone, 2)
-    auto = get_planner("optimal").plan(ctx, req)
-    ref = get_planner("optimal", engine="python").plan(ctx, req)
-    assert auto.status == ref.status
-    assert auto.delivery_time_s == pytest.approx(ref.delivery_time_s, abs=1e-6)
+    ctx, req = _state(sydney.scaled(50), drone, 3)
+    with monkeypatch.context() as m:
+        m.setattr(_optimal_numba, "search", no_compiled_engine)
+        auto = get_planner("optimal").plan(ctx, req)
+        as_linear = dataclasses.replace(m200, charging=SlowTail(knee=1.0))
+        custom_linear = get_planner("optimal").plan(
+            Context(ctx.network, as_linear, ctx.wind, ctx.calendar), req)
+    assert auto.delivered, auto.reason
+    assert auto.n_stops >= 2
+    check_plan(ctx, auto)
+    # the search charged its labels by the curve: its arrival is the evaluated one
+    assert auto.arrival_s == pytest.approx(auto.extra["label_arrival_s"], abs=1e-6)
+    tail = SlowTail()
+    for stop in auto.stops:  # each stop charges from below the knee or within the tail
+        assert stop.charge_s == pytest.approx(
+            tail.charge_time_s(stop.soc_before, stop.soc_after), abs=1e-6)
+    for name in OTHERS:
+        other = get_planner(name).plan(ctx, req)
+        if other.delivered:
+            assert auto.delivery_time_s <= other.delivery_time_s + 1e-6, name
+    # the built-in linear curve, planned by the compiled engine
     linear = dataclasses.replace(m200, charging=LinearCharging(2400.0))
-    base = get_planner("optimal").plan(Context(ctx.network, linear, ctx.wind, ctx.calendar), req)
-    if auto.delivered and auto.n_stops:
-        assert auto.delivery_time_s > base.delivery_time_s
+    base = get_planner("optimal", engine="numba").plan(
+        Context(ctx.network, linear, ctx.wind, ctx.calendar), req)
+    assert custom_linear.delivered
+    assert custom_linear.delivery_time_s == pytest.approx(base.delivery_time_s, abs=1e-6)
+    # every stop charges to full through the slow tail, so the optimum is later
+    assert auto.delivery_time_s > base.delivery_time_s + 60.0

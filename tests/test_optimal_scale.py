@@ -4,7 +4,8 @@
 specialised to charging to full (same labels, straight-line or battery-blind potentials,
 linked-list dominance). On seeded trips across synthetic networks of 1,000 to 10,000 stations
 that need one or more stops, both must give the same delivery time (to 1e-6 s) wherever the
-previous engine finishes within its budget.
+previous engine finishes within its budget (every 1,000-station instance); where it does not,
+no heuristic planner may deliver earlier.
 """
 
 from __future__ import annotations
@@ -28,8 +29,13 @@ from skyroute.model.wind import ConstantWind
 from skyroute.planners import get_planner
 from skyroute.planners._bounds import SearchBudgetExceeded, least_energy_per_metre
 
-OLD_BUDGET = 8_000
-"""Label expansions the previous engine may spend on one request in this test."""
+OLD_BUDGET = {1000: 40_000, 10_000: 8_000}
+"""Label expansions the previous engine may spend on one request, by network size: every
+1,000-station instance finishes within its budget; on 10,000 stations most do not even with
+200,000 (minutes each), and the plan is then held to the heuristic planners instead."""
+
+BOUNDING_PLANNERS = ("dijkstra", "los", "los_recharge_aware")
+"""Planners that share none of the exact search and are fast on 10,000 stations."""
 
 NETWORKS = [(1000, 0, 2.5), (1000, 1, 3.0), (1000, 2, 3.5), (1000, 3, 4.0), (10_000, 4, 1.0)]
 """(stations, seed, distance scale) of the networks the instances are drawn on."""
@@ -90,9 +96,17 @@ def test_same_delivery_time_as_the_previous_engine(seed: int) -> None:
             src,
             dst,
             "full",
-            OLD_BUDGET,
+            OLD_BUDGET[ctx.network.n_stations],
         )
     except SearchBudgetExceeded:
+        # only on 10,000 stations: no heuristic planner may deliver earlier, or at all where
+        # the exact planner does not
+        assert ctx.network.n_stations == 10_000
+        for name in BOUNDING_PLANNERS:
+            other = get_planner(name).plan(ctx, req)
+            if other.delivered:
+                assert new.delivered, (name, new.reason)
+                assert new.delivery_time_s <= other.delivery_time_s + 1e-6, name
         assert new.delivered or new.reason.startswith("no route"), new.reason
         return
     if found is None:
@@ -116,7 +130,7 @@ def test_instances_need_stops_and_the_previous_engine_finishes_some() -> None:
         net = ctx.network
         src, dst = net.index(req.source), net.index(req.destination)
         try:
-            optimal_v1.search(ctx, req, src, dst, "full", OLD_BUDGET)
+            optimal_v1.search(ctx, req, src, dst, "full", OLD_BUDGET[net.n_stations])
             finished += _needs_a_stop(ctx, req)
         except SearchBudgetExceeded:
             pass
