@@ -1,9 +1,11 @@
 """Reference snapshots of experiment runs, written by a chosen version of skyroute.
 
 ``tests/data/experiment_reference.json.gz`` holds the short runs of :data:`CASES` as computed
-by the sequential experiment before the main job was parallelised (commit 89ea55b);
-``tests/test_experiment_parallel.py`` checks that today's runs, on one worker or several,
-still compute exactly these results. Rewrite it only when results are meant to change::
+by the sequential experiment (one worker). It was first written by the code before the main
+job was parallelised (commit 89ea55b), which the parallel runs matched cell by cell; it was
+rewritten once since, when background traffic started to begin in steady state (which
+changes every run's pads). ``tests/test_experiment_parallel.py`` checks that today's runs, on
+one worker or several, still compute exactly these results. Rewrite it only when results are meant to change::
 
     python tests/experiment_reference.py tests/data/experiment_reference.json.gz
 
