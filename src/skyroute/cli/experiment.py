@@ -18,7 +18,25 @@ from skyroute.model.bounds import (
 )
 
 
-def _scales(text: str | None) -> tuple[float, ...] | None:
+def _recharging(text: str | None) -> dict[str, Any]:
+    if text is None:
+        return {}
+    word = text.strip().lower()
+    if word == "none":
+        return {"recharging": False}
+    if word == "auto":
+        return {"recharging": True, "recharging_scale": None}
+    try:
+        value = float(word)
+    except ValueError:
+        raise click.BadParameter(
+            f"got {text!r}, expected a number > 0, 'auto' or 'none'",
+            param_hint="'--recharging-scale'",
+        ) from None
+    return {"recharging": True, "recharging_scale": value}
+
+
+def _scales(text: str | None, option: str = "--sensitivity-scales") -> tuple[float, ...] | None:
     if text is None:
         return None
     if text.strip().lower() == "none":
@@ -30,7 +48,7 @@ def _scales(text: str | None) -> tuple[float, ...] | None:
         except ValueError:
             raise click.BadParameter(
                 f"got {part.strip()!r}, expected comma-separated numbers or 'none'",
-                param_hint="'--sensitivity-scales'",
+                param_hint=f"'{option}'",
             ) from None
     return tuple(out)
 
@@ -41,9 +59,9 @@ def _scales(text: str | None) -> tuple[float, ...] | None:
     type=click.Choice(["paper", "paper-x50"]),
     default="paper",
     show_default=True,
-    help="Settings to start from: 'paper' (distance scale 10, reserve 0, scale-sensitivity "
-    "runs) or 'paper-x50' (the seed's factor 50 read literally, catalogue reserve). See the "
-    "README's main-job section.",
+    help="Settings to start from: 'paper' (the one-battery regime x10 and the recharging "
+    "regime, k and wind checks, scale-sensitivity runs) or 'paper-x50' (the seed's factor 50 "
+    "read literally, nothing else changed). See the README's main-job section.",
 )
 @click.option(
     "--requests",
@@ -79,8 +97,7 @@ def _scales(text: str | None) -> tuple[float, ...] | None:
     "--reserve-pct",
     type=Finite(0.0, 100.0, high_open=True),
     default=None,
-    help="Battery that must remain on arrival at every node [%] [paper: 0; paper-x50: the "
-    "drone's catalogue reserve, 20].",
+    help="Battery that must remain on arrival at every node [%] [presets: 0].",
 )
 @click.option(
     "--pads-per-station",
@@ -98,7 +115,8 @@ def _scales(text: str | None) -> tuple[float, ...] | None:
     "--wind-from",
     type=Finite(),
     default=None,
-    help="Direction the wind blows FROM [deg] [paper: 45].",
+    help="Direction the wind blows FROM [deg] [presets: 0, the north-south axis the seed's "
+    "wind findings imply].",
 )
 @click.option(
     "--wind-sweep",
@@ -134,6 +152,24 @@ def _scales(text: str | None) -> tuple[float, ...] | None:
     type=int,
     default=None,
     help="Requests per sensitivity scale (at most --requests) [paper: 400].",
+)
+@click.option(
+    "--recharging-scale",
+    default=None,
+    help="Distance scale of the recharging regime, 'auto' (the criterion of "
+    "skyroute.simulation.regime.recharging_scale) or 'none' [paper: auto; paper-x50: none].",
+)
+@click.option(
+    "--k-check",
+    default=None,
+    help="Comma-separated k at which the k claim is checked per regime, or 'none' "
+    "[paper: 1,10,100].",
+)
+@click.option(
+    "--exhaustive-literal",
+    is_flag=True,
+    help="The exhaustive planner searches Yen over every segment (the seed's top-k read "
+    "literally) instead of the segments one battery flies.",
 )
 @click.option(
     "--network",
@@ -174,6 +210,9 @@ def experiment_cmd(
     requests_per_day: float | None,
     sensitivity_scales: str | None,
     sensitivity_requests: int | None,
+    recharging_scale: str | None,
+    k_check: str | None,
+    exhaustive_literal: bool,
     network_path: str | None,
     energy_model: str | None,
     out_dir: str,
@@ -220,8 +259,20 @@ def experiment_cmd(
         changes["planners"] = tuple(n.strip() for n in planner_list.split(",") if n.strip())
     if wind_sweep:
         changes["wind_sweep"] = True
+    if exhaustive_literal:
+        changes["exhaustive_literal"] = True
+    changes.update(_recharging(recharging_scale))
+    ks = _scales(k_check, "--k-check")
+    if ks is not None:
+        if any(k != int(k) or k < 1 for k in ks):
+            raise click.BadParameter(
+                f"got {k_check!r}, expected integers >= 1 or 'none'", param_hint="'--k-check'"
+            )
+        changes["k_check"] = tuple(int(k) for k in ks)
+    keep_none = {"recharging_scale"}
     config = dataclasses.replace(
-        preset_config(preset), **{k: v for k, v in changes.items() if v is not None}
+        preset_config(preset),
+        **{k: v for k, v in changes.items() if v is not None or k in keep_none},
     )
     with file_options(
         ("--network", network_path, NETWORK_FILE),

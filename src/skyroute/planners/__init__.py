@@ -11,6 +11,7 @@ name                   meaning (README.md, "Planners")
 ``exhaustive``         Yen's k shortest loopless paths, best stops along each
 ``optimal``            exact minimum delivery time over all walks and stop decisions
 ``los_recharge_aware``   Algorithm 1 with a time to go that counts recharging (not the seed's)
+``los_literal``        Algorithm 1 as printed (revisits allowed), stopped if it cycles
 =====================  ===============================================================
 
 Every planner returns plans built by the model's one evaluator. May import:
@@ -27,6 +28,7 @@ from skyroute.planners.base import Planner
 from skyroute.planners.exhaustive import ExhaustivePlanner
 from skyroute.planners.flagships import StaticWeightPlanner
 from skyroute.planners.los import LosPlanner
+from skyroute.planners.los_literal import LosLiteralPlanner
 from skyroute.planners.los_recharge_aware import LosRechargeAwarePlanner
 from skyroute.planners.optimal import OptimalPlanner
 
@@ -47,6 +49,7 @@ def _registry() -> dict[str, Callable[..., Planner]]:
     }
     entries["optimal"] = OptimalPlanner
     entries["los_recharge_aware"] = LosRechargeAwarePlanner
+    entries["los_literal"] = LosLiteralPlanner
     return entries
 
 
@@ -63,7 +66,8 @@ def get_planner(name: str, **options: Any) -> Planner:
     name
         One of :func:`planner_names`.
     **options
-        Passed to the planner (``k`` for ``exhaustive``, ``charging`` for ``optimal``).
+        Passed to the planner (``k`` and ``literal`` for ``exhaustive``, ``charging`` for
+        ``optimal``).
 
     Raises
     ------

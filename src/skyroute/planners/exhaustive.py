@@ -4,6 +4,10 @@ Yen's algorithm (scipy.sparse.csgraph.yen) lists the k shortest loopless paths b
 length over the segments a full battery can fly; along each fixed path the stops are chosen
 optimally (charge-to-full at a stop, fly through otherwise) by a Pareto label search over
 (time, state of charge, landed); the fastest delivered plan is kept (the seed uses k = 100).
+
+``literal=True`` is the seed's top-k read literally: Yen over every segment, so a path may
+contain a segment no battery can fly; such a path is an unsuccessful composition, and the
+request is unsuccessful when all k are.
 """
 
 from __future__ import annotations
@@ -104,9 +108,13 @@ class ExhaustivePlanner:
     ----------
     k
         Number of shortest loopless paths examined (default 100, as in the seed).
+    literal
+        Search Yen over every segment instead of the segments one full battery flies (see
+        the module docstring).
     """
 
     k: int = 100
+    literal: bool = False
     name: str = "exhaustive"
 
     def __post_init__(self) -> None:
@@ -119,8 +127,10 @@ class ExhaustivePlanner:
         """Plan a request (see the module docstring)."""
         net = ctx.network
         src, dst = validate_request(request, net, ctx.drone)
-        ok = flyable(ctx, request.payload_kg, request.release_s)
-        w = np.where(ok, net.length_m, np.inf)
+        if self.literal:
+            w = net.length_m
+        else:
+            w = np.where(flyable(ctx, request.payload_kg, request.release_s), net.length_m, np.inf)
         paths = k_shortest_paths(ctx, w, src, dst, self.k)
         if not paths:
             return unsuccessful(

@@ -9,9 +9,13 @@ at ``n`` at the arrival time, and the straight-line distance from ``n`` to the d
 divided by the commanded speed. There it stops, waits, charges to full, and repeats. With no
 candidate the composition is unsuccessful.
 
-No revisits: a node once stopped at (or the source) is never a candidate again, as in the
-printed algorithm. The walk can therefore strand itself, with every reachable neighbour
-already visited, on a request another planner serves; the experiment reports how often.
+No revisits: a node once stopped at (or the source) is never a candidate again. This rule is
+this project's own, not the seed's: the printed Algorithm 1 picks the best neighbour with no
+visited set, and its text argues that the time-to-go term makes the walk converge.
+:mod:`skyroute.planners.los_literal` is Algorithm 1 as printed, with only a guard that stops
+a walk that cycles. The rule guarantees termination, but the walk can strand itself, with
+every reachable neighbour already visited, on a request another planner serves; the
+experiment reports how often.
 
 Note that the score adds the recharge time of the next hop but only the *flight* time of
 the rest (``ett``), so it prefers short hops whose recharge is short;
@@ -21,7 +25,9 @@ the rest (``ett``), so it prefers short hops whose recharge is short;
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 from scipy.sparse.csgraph import dijkstra
 
@@ -44,6 +50,8 @@ class LosPlanner:
     """The LOS heuristic; see the module docstring."""
 
     name: str = "los"
+    revisits: ClassVar[bool] = False
+    """Whether a node already stopped at may be chosen again (False: this project's rule)."""
 
     def time_to_go_s(self, ctx: Context, request: Request, n: int, dst: int, t_s: float) -> float:
         """Algorithm 1's ``ett(n)``: straight-line distance to go over the commanded speed [s].
@@ -66,6 +74,7 @@ class LosPlanner:
         route = [src]
         stops: dict[int, float] = {}
         visited = {src}
+        moves: set[tuple[int, int]] = set()
         c, t = src, float(request.release_s)
         while True:
             if pred[c] >= 0:
@@ -79,7 +88,7 @@ class LosPlanner:
             seg = net.out_segments(c)
             for k in range(seg.start, seg.stop):
                 n = int(net.segments.dst[k])
-                if n in visited or net.pads[n] < 1:
+                if (n in visited and not self.revisits) or net.pads[n] < 1:
                     continue
                 cost = leg_cost(ctx, request.payload_kg, t, k, True, True)
                 if cost is None:
@@ -104,6 +113,9 @@ class LosPlanner:
                 )
                 return unsuccessful(request, self.name, reason)
             _, n, _ = best
+            if (c, n) in moves:
+                return unsuccessful(request, self.name, f"cycle: {_cycle(net.ids, route, n)}")
+            moves.add((c, n))
             route.append(n)
             visited.add(n)
             if n == dst:
@@ -113,6 +125,12 @@ class LosPlanner:
             t = _departure(ctx, request, route, stops)
             if not math.isfinite(t):
                 return unsuccessful(request, self.name, f"no pad at {net.ids[n]}")
+
+
+def _cycle(ids: Sequence[str], route: list[int], n: int) -> str:
+    """Why a walk about to fly a segment it already flew from a stop is stopped, as text."""
+    walk = " -> ".join(ids[v] for v in route)
+    return f"the walk {walk} would fly {ids[route[-1]]} -> {ids[n]} a second time"
 
 
 def _departure(ctx: Context, request: Request, route: list[int], stops: dict[int, float]) -> float:

@@ -14,13 +14,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from skyroute.model.plan import Plan
+from skyroute.simulation.seed_text import paraphrase
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -50,7 +51,7 @@ class Claim:
     topic
         ``"delivery time"``, ``"energy"``, ``"wind"`` or ``"beyond the seed"``.
     text
-        The claim as the seed states it (or, beyond the seed, as this project states it).
+        The claim paraphrased (:mod:`skyroute.simulation.seed_text`), not quoted.
     verdict
         ``"confirmed"``, ``"contradicted"``, or ``"not checked"`` (a planner is missing or
         no request qualifies).
@@ -63,6 +64,11 @@ class Claim:
     text: str
     verdict: Verdict
     evidence: str
+
+    @property
+    def where(self) -> str:
+        """Where the seed makes the claim (section, paragraph, figure)."""
+        return paraphrase(self.key).where
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,12 +85,23 @@ class Outcomes:
         Intermediate stations on each request's shortest path by length (-1: no path).
     routes
         Planner -> route per request (station ids; empty when not delivered).
+    flown_km, transit_h
+        Planner -> flown distance [km] and charging plus pad waiting [h] per request, NaN
+        where not delivered (empty when not given).
+    compute_ms
+        Planner -> planning time per request [ms] (empty when not given).
+    reasons
+        Planner -> reason per request ("" when delivered; empty when not given).
     """
 
     time_h: Mapping[str, FloatArray]
     energy_pct: Mapping[str, FloatArray]
     nodes: IntArray
     routes: Mapping[str, Sequence[tuple[str, ...]]]
+    flown_km: Mapping[str, FloatArray] = field(default_factory=dict)
+    transit_h: Mapping[str, FloatArray] = field(default_factory=dict)
+    compute_ms: Mapping[str, FloatArray] = field(default_factory=dict)
+    reasons: Mapping[str, Sequence[str]] = field(default_factory=dict)
 
     @property
     def planners(self) -> list[str]:
@@ -124,6 +141,10 @@ def outcomes_from_plans(
     time_h: dict[str, FloatArray] = {}
     energy_pct: dict[str, FloatArray] = {}
     routes: dict[str, list[tuple[str, ...]]] = {}
+    flown: dict[str, FloatArray] = {}
+    transit: dict[str, FloatArray] = {}
+    compute: dict[str, FloatArray] = {}
+    reasons: dict[str, list[str]] = {}
     for name, ps in plans.items():
         if [p.request.id for p in ps] != [p.request.id for p in first]:
             raise ValueError(f"plans of {name} are not in the request order of the others")
@@ -135,8 +156,14 @@ def outcomes_from_plans(
             dtype=float,
         )
         routes[name] = [p.route if p.delivered else () for p in ps]
+        flown[name] = np.array([p.flown_m / 1000.0 if p.delivered else math.nan for p in ps])
+        transit[name] = np.array(
+            [(p.charge_s + p.wait_s) / 3600.0 if p.delivered else math.nan for p in ps]
+        )
+        compute[name] = np.array([p.compute_ms for p in ps], dtype=float)
+        reasons[name] = ["" if p.delivered else p.reason for p in ps]
     hops = np.array([nodes[p.request.id] for p in first], dtype=np.int64)
-    return Outcomes(time_h, energy_pct, hops, routes)
+    return Outcomes(time_h, energy_pct, hops, routes, flown, transit, compute, reasons)
 
 
 # --- verdict rules (pure) ---------------------------------------------------------------
@@ -200,7 +227,8 @@ def _listing(means: Mapping[str, float], unit: str) -> str:
 
 def claim_exhaustive_fastest(o: Outcomes) -> Claim:
     """Delivery time: the exhaustive top-k search is the fastest of the seed's planners."""
-    key, topic, text = "time.exhaustive_fastest", "delivery time", "exhaustive is the fastest"
+    key, topic = "time.exhaustive_fastest", "delivery time"
+    text = paraphrase(key).text
     names = _present(o, SEED_PLANNERS)
     if "exhaustive" not in names or len(names) < 2:
         return _unchecked(key, topic, text, "needs exhaustive and another seed planner")
@@ -221,7 +249,7 @@ def claim_exhaustive_fastest(o: Outcomes) -> Claim:
 def claim_los_faster_than_others(o: Outcomes) -> Claim:
     """Delivery time: LOS is faster than the flagships and energy-weighted Bellman-Ford."""
     key, topic = "time.los_faster", "delivery time"
-    text = "LOS is faster than every other method (exhaustive aside)"
+    text = paraphrase(key).text
     names = _present(o, ("los", *FLAGSHIPS, "energy_bellman_ford"))
     if "los" not in names or len(names) < 2:
         return _unchecked(key, topic, text, "needs los and another of the seed's methods")
@@ -240,7 +268,7 @@ def claim_los_faster_than_others(o: Outcomes) -> Claim:
 def claim_flagships_identical(o: Outcomes) -> Claim:
     """Delivery time: Dijkstra, Floyd-Warshall and Bellman-Ford give the same answers."""
     key, topic = "time.flagships_identical", "delivery time"
-    text = "the three flagships (Dijkstra, Floyd-Warshall, Bellman-Ford) are identical"
+    text = paraphrase(key).text
     names = _present(o, FLAGSHIPS)
     if len(names) < 2:
         return _unchecked(key, topic, text, "needs at least two of the flagships")
@@ -279,10 +307,7 @@ def node_bins(
 def claim_energy_bf_low_counts(o: Outcomes) -> Claim:
     """Delivery time: energy-BF beats the flagships at low intermediate-node counts only."""
     key, topic = "time.energy_bf_low_counts", "delivery time"
-    text = (
-        "energy-weighted Bellman-Ford is faster than the flagships at low intermediate-node "
-        "counts only, and slower at high ones"
-    )
+    text = paraphrase(key).text
     if not {"energy_bellman_ford", "dijkstra"} <= set(o.time_h):
         return _unchecked(key, topic, text, "needs energy_bellman_ford and dijkstra")
     rows = node_bins(o, "energy_bellman_ford", "dijkstra")
@@ -304,8 +329,8 @@ def claim_energy_bf_low_counts(o: Outcomes) -> Claim:
     )
 
 
-def _energy_pair(o: Outcomes, key: str, text: str, low: str, high: str) -> Claim:
-    topic = "energy"
+def _energy_pair(o: Outcomes, key: str, low: str, high: str) -> Claim:
+    topic, text = "energy", paraphrase(key).text
     if not {low, high} <= set(o.time_h):
         return _unchecked(key, topic, text, f"needs {low} and {high}")
     means, n = o.means([low, high], energy=True)
@@ -327,7 +352,6 @@ def claim_flagships_below_los(o: Outcomes) -> Claim:
     return _energy_pair(
         o,
         "energy.flagships_below_los",
-        "the flagships use slightly less energy than LOS",
         "dijkstra",
         "los",
     )
@@ -338,7 +362,6 @@ def claim_energy_bf_below_flagships(o: Outcomes) -> Claim:
     return _energy_pair(
         o,
         "energy.energy_bf_below_flagships",
-        "energy-weighted Bellman-Ford uses slightly less energy than the flagships",
         "energy_bellman_ford",
         "dijkstra",
     )
@@ -346,7 +369,8 @@ def claim_energy_bf_below_flagships(o: Outcomes) -> Claim:
 
 def claim_exhaustive_lowest_energy(o: Outcomes) -> Claim:
     """Energy: the exhaustive search uses the least energy of the seed's planners."""
-    key, topic, text = "energy.exhaustive_lowest", "energy", "exhaustive uses the least energy"
+    key, topic = "energy.exhaustive_lowest", "energy"
+    text = paraphrase(key).text
     names = _present(o, SEED_PLANNERS)
     if "exhaustive" not in names or len(names) < 2:
         return _unchecked(key, topic, text, "needs exhaustive and another seed planner")
@@ -398,12 +422,13 @@ def wind_group_means(sample: WindSample) -> list[tuple[float, int]]:
     return out
 
 
-def claim_wind(sample: WindSample) -> Claim:
-    """Wind: least energy with the wind or against it, most with a crosswind."""
-    key, topic = "wind.crosswind_costliest", "wind"
-    text = (
-        "energy is least with the wind (0 deg) or against it (+-180 deg) and most with a crosswind"
-    )
+def claim_wind(sample: WindSample, key: str = "wind.crosswind_costliest") -> Claim:
+    """Wind: least energy with the wind or against it, most with a crosswind.
+
+    ``key`` names the claim (``"wind.crosswind_costliest_cmu"`` for the flight-log table).
+    """
+    topic = "wind"
+    text = paraphrase(key).text
     groups = wind_group_means(sample)
     shown = "; ".join(
         f"{lo:.0f}-{hi:.0f} deg: {m:.2f} %/km (n={n})"
@@ -424,7 +449,7 @@ def claim_wind(sample: WindSample) -> Claim:
 def claim_optimal_fastest(o: Outcomes) -> Claim:
     """Beyond the seed: the exact planner's mean delivery time is the least of all."""
     key, topic = "beyond.optimal_fastest", "beyond the seed"
-    text = "optimal delivers no later, on average, than each other planner"
+    text = paraphrase(key).text
     if "optimal" not in o.time_h or len(o.time_h) < 2:
         return _unchecked(key, topic, text, "needs optimal and another planner")
     parts, ok = [], True

@@ -30,7 +30,9 @@ from skyroute.model.plan import Plan
 from skyroute.model.request import Request
 from skyroute.model.wind import ConstantWind, Wind
 from skyroute.planners import get_planner, planner_names, warm_up
+from skyroute.simulation.checks import KOutcome, WindCheck, cmu_table_path, run_checks
 from skyroute.simulation.conflicts import DEFAULT_HEADWAY_S
+from skyroute.simulation.regime import recharging_scale
 from skyroute.simulation.sensitivity import ScaleOutcome, scale_outcome
 from skyroute.simulation.simulator import Background, Progress, simulate
 from skyroute.simulation.workload import generate_requests
@@ -71,6 +73,9 @@ network until its farthest station pair is about this far apart."""
 
 SENSITIVITY_SCALES = (10.0, 15.0, 20.0, 30.0, 50.0)
 """Distance scales of the main job's scale-sensitivity table."""
+
+K_CHECK_VALUES = (1, 10, 100)
+"""Values of k at which the ``paper`` preset checks the seed's k claim."""
 
 
 def paper_distance_scale(network: Network, band_km: float = PAPER_DISTANCE_BAND_KM) -> float:
@@ -131,7 +136,9 @@ class ExperimentConfig:
     planners
         Planner names.
     wind_speed_mps, wind_from_deg
-        Global wind.
+        Global wind. The presets' 0 deg (from the north) follows the seed: energy is least
+        with the wind or against it, and least on paths whose segments run north or south,
+        so its global wind blows along the north-south axis.
     wind_sweep
         Give each request one of the eight compass winds at ``wind_speed_mps`` instead.
     background_utilisation
@@ -142,6 +149,21 @@ class ExperimentConfig:
         Energy model JSON to fly with instead of the drone's own.
     exhaustive_k
         Paths examined by the ``exhaustive`` planner.
+    exhaustive_literal
+        Give the ``exhaustive`` planner the seed's literal top-k (Yen over every segment; see
+        :class:`~skyroute.planners.exhaustive.ExhaustivePlanner`).
+    recharging
+        Also run the recharging regime: the same settings at ``recharging_scale``.
+    recharging_scale
+        Distance scale of the recharging regime; ``None``: chosen by
+        :func:`~skyroute.simulation.regime.recharging_scale` on the flown network.
+    k_check
+        Values of k at which the seed's k claim is checked in each regime (empty: not run).
+    k_check_requests
+        Requests of each k-check and wind-check run (at most ``requests``).
+    wind_check_model
+        Energy table with which the wind claim is measured again in each regime
+        (:mod:`skyroute.simulation.checks`; ``None``: not run).
     sensitivity_scales
         Distance scales at which the same settings are run again, with
         ``sensitivity_requests`` requests, for the report's scale-sensitivity table
@@ -168,12 +190,18 @@ class ExperimentConfig:
     seed: int = 0
     planners: tuple[str, ...] = field(default_factory=lambda: tuple(planner_names()))
     wind_speed_mps: float = 6.0
-    wind_from_deg: float = 45.0
+    wind_from_deg: float = 0.0
     wind_sweep: bool = False
     background_utilisation: float = 0.2
     requests_per_day: float = 200.0
     energy_model: str | None = None
     exhaustive_k: int = 100
+    exhaustive_literal: bool = False
+    recharging: bool = False
+    recharging_scale: float | None = None
+    k_check: tuple[int, ...] = ()
+    k_check_requests: int = 200
+    wind_check_model: str | None = None
     sensitivity_scales: tuple[float, ...] = ()
     sensitivity_requests: int = 400
     preset: str = "paper"
@@ -186,6 +214,19 @@ class ExperimentConfig:
                 f"requests: got {self.requests}, expected 1 to {MAX_REQUESTS}"
             )
         check_seed("seed", self.seed)
+        if self.recharging_scale is not None and not (
+            math.isfinite(self.recharging_scale) and self.recharging_scale > 0
+        ):
+            raise ValidationError(
+                f"recharging_scale: got {self.recharging_scale!r}, expected a finite number > 0"
+            )
+        for k in self.k_check:
+            if k < 1:
+                raise ValidationError(f"k_check: got {k!r}, expected integers >= 1")
+        if self.k_check_requests < 1:
+            raise ValidationError(
+                f"k_check_requests: got {self.k_check_requests}, expected at least 1"
+            )
         for name in (
             "distance_scale",
             "speed_mps",
@@ -263,13 +304,19 @@ def preset_config(name: str) -> ExperimentConfig:
     """The settings of a named preset.
 
     ``paper``
-        The seed's experiment on the embedded network scaled x10 (its station-to-station
-        distances span the seed's 0-30 km figure bands), reserve 0 (the seed's failure
-        rule), 2000 requests, every planner, and the scale-sensitivity runs at
-        :data:`SENSITIVITY_SCALES` with 400 requests each.
+        The seed's experiment in two regimes, 2000 requests each: the embedded network
+        scaled x10 (its station-to-station distances span the seed's 0-30 km figure bands;
+        one battery covers almost every trip) and the recharging regime at the scale chosen
+        by :func:`~skyroute.simulation.regime.recharging_scale` (trips that need recharging,
+        as in the seed's Figure 3(c)); reserve 0 (the seed's failure rule), wind 6 m/s from
+        the north, every planner; in each regime the k claim checked at
+        :data:`K_CHECK_VALUES` and the wind claim measured again with the energy table
+        built from the CMU flight logs (:data:`~skyroute.simulation.checks.CMU_TABLE`);
+        then the scale-sensitivity runs at :data:`SENSITIVITY_SCALES` with 400 requests each.
     ``paper-x50``
-        The seed's scale factor 50 read literally on the real coordinates, with the
-        catalogue drone's 20 % reserve (the settings of earlier releases), no sensitivity runs.
+        The seed's scale factor 50 read literally on the real coordinates, and nothing else
+        changed (reserve 0 like ``paper``; a reserve is its own option), one regime, no
+        sensitivity runs.
 
     Raises
     ------
@@ -277,9 +324,14 @@ def preset_config(name: str) -> ExperimentConfig:
         For an unknown name (the message lists the valid ones).
     """
     if name == "paper":
-        return ExperimentConfig(sensitivity_scales=SENSITIVITY_SCALES)
+        return ExperimentConfig(
+            sensitivity_scales=SENSITIVITY_SCALES,
+            recharging=True,
+            k_check=K_CHECK_VALUES,
+            wind_check_model=cmu_table_path(),
+        )
     if name == "paper-x50":
-        return ExperimentConfig(distance_scale=50.0, reserve_pct=None, preset="paper-x50")
+        return ExperimentConfig(distance_scale=50.0, preset="paper-x50")
     raise ValidationError(
         f"preset: got {name!r}, expected one of {', '.join(preset_names())}"
     )
@@ -309,6 +361,12 @@ class ExperimentResult:
         Wall time of the simulation [s].
     sensitivity
         The runs at the configured sensitivity scales.
+    recharging
+        The recharging regime's run (``config.recharging``), else ``None``.
+    k_check
+        The k-check runs of this regime (:func:`~skyroute.simulation.checks.run_checks`).
+    wind_check
+        The wind-check run of this regime, else ``None``.
     """
 
     config: ExperimentConfig
@@ -320,6 +378,9 @@ class ExperimentResult:
     intermediate_nodes: dict[str, int]
     wall_s: float
     sensitivity: list[ScaleOutcome] = field(default_factory=list)
+    recharging: ExperimentResult | None = None
+    k_check: list[KOutcome] = field(default_factory=list)
+    wind_check: WindCheck | None = None
 
     def rows(self) -> list[dict[str, Any]]:
         """One row per request and planner (the columns of ``results.csv``)."""
@@ -398,6 +459,14 @@ def run_experiment(
         sensitivity scale has finished (for progress shown without a terminal).
     """
     result = _simulate(config, progress, log)
+    run_checks(result, lambda c: _simulate(c, None, None), log)
+    if config.recharging:
+        scale = config.recharging_scale or recharging_scale_of(config)
+        sub = dataclasses.replace(
+            config, distance_scale=scale, recharging=False, sensitivity_scales=()
+        )
+        result.recharging = _simulate(sub, None, log)
+        run_checks(result.recharging, lambda c: _simulate(c, None, None), log)
     n = min(config.sensitivity_requests, config.requests)
     for scale in config.sensitivity_scales:
         sub = dataclasses.replace(
@@ -438,7 +507,11 @@ def _simulate(
         winds = dict.fromkeys((r.id for r in requests), one)
     planners = {}
     for name in config.planners:
-        options: dict[str, Any] = {"k": config.exhaustive_k} if name == "exhaustive" else {}
+        options: dict[str, Any] = (
+            {"k": config.exhaustive_k, "literal": config.exhaustive_literal}
+            if name == "exhaustive"
+            else {}
+        )
         planners[name] = get_planner(name, **options)
     wind_of: Callable[[Request], Wind] = lambda r: winds[r.id]  # noqa: E731
     warm_up()  # compile or load the kernels now, so no planner's first request pays for it
@@ -470,6 +543,16 @@ def _simulate(
     wall = time.perf_counter() - t0
     return ExperimentResult(
         config, network, drone, requests, winds, plans, intermediate_nodes(network, requests), wall
+    )
+
+
+def recharging_scale_of(config: ExperimentConfig) -> float:
+    """The recharging regime's scale for these settings (the criterion of
+    :func:`~skyroute.simulation.regime.recharging_scale`, in the configured wind)."""
+    drone = config.drone_spec()
+    wind = ConstantWind(config.wind_speed_mps, config.wind_from_deg)
+    return recharging_scale(
+        load_network(config.network), drone, wind, drone.payload_levels_kg or (0.0,)
     )
 
 

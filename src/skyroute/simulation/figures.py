@@ -11,6 +11,12 @@ import numpy as np
 
 from skyroute.model.plan import Plan
 from skyroute.simulation.experiment import ExperimentResult
+from skyroute.simulation.pairs import (
+    PAIR_DISTANCE_TOLERANCE,
+    PAIR_MIN_WIND_GAP_DEG,
+    isolated_pairs,
+    pick_pair,
+)
 from skyroute.simulation.report import (
     DISTANCE_BANDS_KM,
     TABLE_HEADER,
@@ -181,37 +187,11 @@ def figure_wind(result: ExperimentResult, path: Path) -> None:
     save_png(fig, path)
 
 
-PAIR_DISTANCE_TOLERANCE = 0.05
-"""Figure (c) compares two routes whose flown distances differ by at most this fraction."""
-
-
 def pick_alternatives(plans: Mapping[str, Sequence[Plan]]) -> tuple[Plan, Plan] | None:
-    """The seed's controlled comparison for figure (c).
-
-    Among the requests two planners delivered over different routes whose flown distances
-    are within :data:`PAIR_DISTANCE_TOLERANCE` of each other, the pair with the largest
-    difference in mean relative wind (so the length does not explain the energy gap). The
-    wind of a route is the length-weighted mean of its legs' absolute relative wind
-    (:attr:`~skyroute.model.plan.Plan.mean_abs_relative_wind_deg`): the circular mean of
-    the signed relative wind is the same for every route between two stations in one wind.
-    Ties go to the closer distances, then to the earlier planner pair and request.
-    """
-    names = list(plans)
-    best: tuple[float, float, Plan, Plan] | None = None
-    for x in range(len(names)):
-        for y in range(x + 1, len(names)):
-            for pa, pb in zip(plans[names[x]], plans[names[y]], strict=True):
-                if not (pa.delivered and pb.delivered) or pa.route == pb.route:
-                    continue
-                da, db = pa.flown_m, pb.flown_m
-                rel = abs(da - db) / max(da, db) if max(da, db) > 0 else math.inf
-                wa, wb = pa.mean_abs_relative_wind_deg, pb.mean_abs_relative_wind_deg
-                if rel > PAIR_DISTANCE_TOLERANCE or not (math.isfinite(wa) and math.isfinite(wb)):
-                    continue
-                gap = abs(wa - wb)
-                if best is None or gap > best[0] or (gap == best[0] and rel < best[1]):
-                    best = (gap, rel, pa, pb)
-    return None if best is None else (best[2], best[3])
+    """Figure (c)'s pair: two routes of one request alike in length and stops, different in
+    wind (:func:`skyroute.simulation.pairs.pick_pair`), the one facing the wind more first."""
+    best = pick_pair(isolated_pairs(plans))
+    return None if best is None else (best.head, best.tail)
 
 
 def figure_map(result: ExperimentResult, path: Path) -> tuple[Plan, Plan] | None:
@@ -261,11 +241,14 @@ def figure_map(result: ExperimentResult, path: Path) -> tuple[Plan, Plan] | None
         req = pair[0].request
         title = (
             f"(c) request {req.id}: {req.source} -> {req.destination}, {req.payload_kg:g} kg; "
-            f"two routes within {100 * PAIR_DISTANCE_TOLERANCE:.0f} % in length, most "
-            "different in wind"
+            f"two routes within {100 * PAIR_DISTANCE_TOLERANCE:.0f} % in length, same stops, "
+            "most different in wind"
         )
     else:
-        title = "(c) no request with two delivered routes of nearly equal length"
+        title = (
+            "(c) no request with two delivered routes of nearly equal length and stops that "
+            f"differ by {PAIR_MIN_WIND_GAP_DEG:g} deg or more in wind"
+        )
     ax.autoscale_view()
     ax.margins(0.06)
     place_labels(ax, list(net.x * km), list(net.y * km), list(net.ids), fontsize=6, zorder=6)

@@ -15,6 +15,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.sparse.csgraph import breadth_first_order
 
 from skyroute.model.drones import DroneSpec
@@ -23,6 +24,8 @@ from skyroute.model.network import Network
 from skyroute.model.plan import Plan
 from skyroute.model.wind import Wind
 from skyroute.planners.base import flyable
+
+FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True, slots=True)
@@ -172,3 +175,151 @@ def strand_rate(plans: Mapping[str, Sequence[Plan]], planner: str) -> tuple[int,
     failed = [i for i, p in enumerate(ps) if not p.delivered]
     stranded = sum(any(plans[n][i].delivered for n in others) for i in failed)
     return len(ps), len(failed), stranded
+
+
+RECHARGING_BATTERIES = 1.9
+"""Batteries a trip must need to count as a recharging trip: the seed's Figure 3(c) paths
+use 190 % and 273.5 % of one battery (paraphrased from its wind paragraph)."""
+
+RECHARGING_PAIR_SHARE = 0.10
+"""Share of station pairs that must need more than :data:`RECHARGING_BATTERIES` batteries."""
+
+SEED_FIRST_GROUPS_KM = 30.0
+"""End of the seed's first two 15 km distance groups: it kept only those two, so its trips
+also ran longer than this [km]."""
+
+
+def pair_demand(
+    network: Network, drone: DroneSpec, wind: Wind, payloads_kg: Sequence[float]
+) -> tuple[FloatArray, FloatArray]:
+    """Length [m] and batteries needed (mean over payloads) of every station pair's shortest path.
+
+    Over ordered pairs of distinct stations with pads that a path links, the shortest path by
+    length flown without a stop (one take-off, one landing), energy in units of the battery
+    capacity (the reserve is not counted). The network is taken at its own distance scale.
+    """
+    from scipy.sparse import csr_array
+    from scipy.sparse.csgraph import dijkstra
+
+    targets = np.flatnonzero(network.pads > 0)
+    dist, pred = dijkstra(
+        network.matrix(network.length_m),
+        directed=True,
+        indices=targets,
+        return_predecessors=True,
+    )
+    rows: list[int] = []
+    cols: list[int] = []
+    lengths: list[float] = []
+    for i, s in enumerate(targets):
+        for d in targets:
+            if d == s or not math.isfinite(dist[i, d]):
+                continue
+            v = int(d)
+            while v != s:
+                u = int(pred[i, v])
+                rows.append(len(lengths))
+                cols.append(network.segment_index(u, v))
+                v = u
+            lengths.append(float(dist[i, d]))
+    incidence = csr_array(
+        (np.ones(len(rows)), (np.array(rows), np.array(cols))),
+        shape=(len(lengths), network.n_segments),
+    )
+    ctx = Context(network, drone, wind)
+    need = np.zeros(len(lengths))
+    for payload in payloads_kg:
+        e = ctx.prices(float(payload), 0.0).energy_j
+        need += (
+            incidence @ np.where(np.isfinite(e), e, np.inf) + drone.takeoff_j + drone.landing_j
+        ) / drone.capacity_j
+    return np.array(lengths), need / max(1, len(payloads_kg))
+
+
+@dataclass(frozen=True, slots=True)
+class ScaleDemand:
+    """What trips need at one distance scale (over station pairs' shortest paths).
+
+    Attributes
+    ----------
+    scale
+        Distance scale.
+    above_share
+        Share of pairs needing more than :data:`RECHARGING_BATTERIES` batteries.
+    farthest_km
+        Longest shortest path [km].
+    first_groups_share
+        Share of pairs whose shortest path is at most :data:`SEED_FIRST_GROUPS_KM` long.
+    """
+
+    scale: float
+    above_share: float
+    farthest_km: float
+    first_groups_share: float
+
+
+def scale_demand(
+    network: Network, drone: DroneSpec, wind: Wind, payloads_kg: Sequence[float], scale: float
+) -> ScaleDemand:
+    """:class:`ScaleDemand` of ``network`` (at its file's scale) multiplied by ``scale``."""
+    lengths, need = pair_demand(network.scaled(scale), drone, wind, payloads_kg)
+    km = lengths / 1000.0
+    return ScaleDemand(
+        scale,
+        float((need > RECHARGING_BATTERIES).mean()) if need.size else math.nan,
+        float(km.max()) if km.size else math.nan,
+        float((km <= SEED_FIRST_GROUPS_KM).mean()) if km.size else math.nan,
+    )
+
+
+def recharging_scale(
+    network: Network,
+    drone: DroneSpec,
+    wind: Wind,
+    payloads_kg: Sequence[float],
+    max_scale: int = 200,
+) -> float:
+    """The recharging regime's criterion: the smallest whole scale whose trips look like the seed's.
+
+    The smallest whole distance scale at which (1) more than :data:`RECHARGING_PAIR_SHARE`
+    of the station pairs need more than :data:`RECHARGING_BATTERIES` batteries on their
+    shortest path by length (the seed's Figure 3(c) shows paths of 190 % and 273.5 % of a
+    battery), (2) some pair's shortest path is longer than :data:`SEED_FIRST_GROUPS_KM`
+    (the seed kept the first two of its 15 km groups, so longer trips existed) and (3) at
+    least half of the pairs still fall in those first two groups (our reading of why the
+    seed analysed only them). On the embedded Sydney CBD network, in the preset's wind and
+    with the M200 V2's payloads, this gives 25.
+
+    Parameters
+    ----------
+    network
+        Network at its file's scale (``distance_scale`` is ignored).
+    drone
+        Drone flown (capacity, take-off and landing costs, energy model).
+    wind
+        Wind the trips are priced in (at time 0).
+    payloads_kg
+        Payload levels; the batteries needed are averaged over them.
+    max_scale
+        Largest scale tried.
+
+    Raises
+    ------
+    ValidationError
+        If no scale up to ``max_scale`` meets the criterion.
+    """
+    from skyroute.errors import ValidationError
+
+    base = network.scaled(1.0)
+    for scale in range(1, max_scale + 1):
+        d = scale_demand(base, drone, wind, payloads_kg, float(scale))
+        if (
+            d.above_share > RECHARGING_PAIR_SHARE
+            and d.farthest_km > SEED_FIRST_GROUPS_KM
+            and d.first_groups_share >= 0.5
+        ):
+            return float(scale)
+    raise ValidationError(
+        f"network: no distance scale up to {max_scale} makes more than "
+        f"{100 * RECHARGING_PAIR_SHARE:g} % of trips need {RECHARGING_BATTERIES:g} batteries"
+    )

@@ -19,6 +19,14 @@ from skyroute.simulation.regime import (
     unservable,
 )
 from skyroute.simulation.sensitivity import sensitivity_tables
+from skyroute.simulation.verdicts import (
+    evidence_lines,
+    fleet_lines,
+    k_table,
+    regimes,
+    verdict_table,
+    wind_lines,
+)
 
 if TYPE_CHECKING:
     from skyroute.simulation.experiment import ExperimentResult
@@ -120,7 +128,8 @@ def markdown_table(header: tuple[str, ...] | list[str], rows: list[list[str]]) -
 
 
 def claims(result: ExperimentResult) -> list[Claim]:
-    """Every claim of the seed checked on this run (see :mod:`skyroute.simulation.claims`)."""
+    """The core claims of the seed checked on this run (:mod:`skyroute.simulation.claims`;
+    :func:`skyroute.simulation.verdicts.regime_claims` has every claim)."""
     cap = result.drone.capacity_j
     o = outcomes_from_plans(result.plans, result.intermediate_nodes, cap)
     return seed_claims(o, wind_sample(result.plans, cap))
@@ -245,40 +254,47 @@ def regime_lines(result: ExperimentResult) -> list[str]:
 
 
 def claim_lines(result: ExperimentResult) -> list[str]:
-    """The report's claims section: each claim in the seed's words with its verdict."""
+    """The report's claims section: each claim's numbers per regime, then the LOS variants."""
     lines = [
         "## The seed's claims, as measured here",
         "",
-        "Each claim is checked on the requests every planner it names delivered.",
+        "Each claim is checked on the requests every planner it names delivered; the "
+        "verdicts are in the first table.",
+        "",
+        *evidence_lines(result),
+    ]
+    for run in regimes(result):
+        lines += _variant_lines(run)
+    return [*lines, ""]
+
+
+def _variant_lines(run: ExperimentResult) -> list[str]:
+    variants = [n for n in ("los_literal", "los_recharge_aware") if n in run.plans]
+    if "los" not in run.plans or not variants:
+        return []
+    o = outcomes_from_plans(run.plans, run.intermediate_nodes, run.drone.capacity_j)
+    parts = []
+    for v in variants:
+        means, n = o.means(["los", v])
+        fails = {k: sum(not p.delivered for p in run.plans[k]) for k in means}
+        parts.append(
+            f"{v} {means[v]:.3f} h vs los {means['los']:.3f} h on the {n} requests both "
+            f"delivered, unsuccessful {fails[v]} vs {fails['los']}"
+        )
+    return [
+        f"LOS variants at x{run.config.distance_scale:g} (los_literal: Algorithm 1 as "
+        "printed, revisits allowed, stopped if it cycles; los_recharge_aware: not the "
+        "seed's, its time to go also counts the recharging the remaining straight line "
+        "needs): " + "; ".join(parts) + ".",
         "",
     ]
-    topic = ""
-    for c in claims(result):
-        if c.topic != topic:
-            lines += [""] if topic else []
-            topic = c.topic
-            lines += [f"**{topic}**", ""]
-        lines.append(f"- **{c.verdict}**: {c.text}. {c.evidence}.")
-    if {"los", "los_recharge_aware"} <= set(result.plans):
-        o = outcomes_from_plans(result.plans, result.intermediate_nodes, result.drone.capacity_j)
-        means, n = o.means(["los", "los_recharge_aware"])
-        fails = {k: sum(not p.delivered for p in result.plans[k]) for k in means}
-        lines += [
-            "",
-            "LOS side by side with los_recharge_aware (not the seed's: its time to go also "
-            f"counts the recharging the remaining straight line needs): los "
-            f"{means['los']:.3f} h vs los_recharge_aware {means['los_recharge_aware']:.3f} h "
-            f"on the {n} requests both delivered; unsuccessful {fails['los']} vs "
-            f"{fails['los_recharge_aware']}.",
-        ]
-    return [*lines, ""]
 
 
 def sensitivity_lines(result: ExperimentResult) -> list[str]:
     """The report's scale-sensitivity section (empty without sensitivity runs)."""
     if not result.sensitivity:
         return []
-    text = {c.key: c.text for c in claims(result)}
+    text = {c.key: f"`{c.key}`" for c in claims(result)}
     n = result.sensitivity[0].requests
     return [
         "## Scale sensitivity",
@@ -286,11 +302,75 @@ def sensitivity_lines(result: ExperimentResult) -> list[str]:
         f"The same settings at other distance scales, {n} requests each (drawn with the same "
         "seed; fewer than the main run to keep the job short). Mean delivery time [h] / "
         "energy [% of a battery] on the requests every planner delivered at that scale, "
-        "then each claim's verdict (yes: confirmed, no: contradicted, -: not checked).",
+        "then each core claim's verdict (yes: confirmed, no: contradicted, -: not "
+        "checked; the claims are paraphrased in the first table).",
         "",
         sensitivity_tables(result.sensitivity, text),
         "",
     ]
+
+
+def verdict_lines(result: ExperimentResult) -> list[str]:
+    """The report's first section: the regimes and every claim's verdict in each."""
+    runs = regimes(result)
+    intro = [
+        "## The seed's claims in "
+        + ("both regimes" if len(runs) == 2 else f"one regime (x{result.config.distance_scale:g})"),
+        "",
+    ]
+    if len(runs) == 2:
+        r = runs[1]
+        intro += [
+            f"x{result.config.distance_scale:g} is the one-battery regime (station distances "
+            f"span the seed's 0-30 km bands; one battery covers almost every trip); "
+            f"x{r.config.distance_scale:g} is the recharging regime, the smallest whole "
+            "scale at which more than 10 % of station pairs need more than 1.9 batteries on "
+            "their shortest path, some pair lies beyond 30 km, and most still within it "
+            "(the seed's Figure 3(c) paths use 190 % and 273.5 % of a battery, and it kept "
+            "only the first two 15 km groups; `skyroute.simulation.regime.recharging_scale`). "
+            + "; ".join(
+                f"x{x.config.distance_scale:g}: {_above(x):.1f} % of delivered plans above "
+                f"1.9 batteries, {_within(x):.1f} % within 30 km flown"
+                for x in runs
+            )
+            + ". Each claim is paraphrased, not quoted; its evidence is further down.",
+            "",
+        ]
+    return [*intro, *verdict_table(result), ""]
+
+
+def _delivered(run: ExperimentResult) -> list[Plan]:
+    return [p for ps in run.plans.values() for p in ps if p.delivered]
+
+
+def _above(run: ExperimentResult) -> float:
+    ok = _delivered(run)
+    cap = run.drone.capacity_j
+    return 100.0 * sum(p.energy_j > 1.9 * cap for p in ok) / len(ok) if ok else math.nan
+
+
+def _within(run: ExperimentResult) -> float:
+    ok = _delivered(run)
+    return 100.0 * sum(p.flown_m <= 30_000.0 for p in ok) / len(ok) if ok else math.nan
+
+
+def recharging_lines(result: ExperimentResult) -> list[str]:
+    """Settings, summary table and regime of the recharging regime (if it ran)."""
+    run = result.recharging
+    if run is None:
+        return []
+    summaries = [summarise(n, p, run.drone.capacity_j) for n, p in run.plans.items()]
+    lines = [
+        f"## The recharging regime (x{run.config.distance_scale:g})",
+        "",
+        *_settings(run),
+        "",
+        markdown_table(TABLE_HEADER, table_rows(summaries)),
+        "",
+    ]
+    regime = regime_lines(run)
+    regime[0] = f"### Regime at x{run.config.distance_scale:g}"
+    return [*lines, *regime]
 
 
 def render_markdown(
@@ -300,6 +380,7 @@ def render_markdown(
     lines = [
         "# skyroute experiment report",
         "",
+        *verdict_lines(result),
         "## Settings",
         "",
         *_settings(result),
@@ -315,7 +396,11 @@ def render_markdown(
         "",
     ]
     lines += regime_lines(result)
+    lines += recharging_lines(result)
     lines += claim_lines(result)
+    lines += k_table(result)
+    lines += wind_lines(result)
+    lines += fleet_lines(result)
     reasons: dict[str, int] = {}
     for plans in result.plans.values():
         for p in plans:
@@ -351,7 +436,14 @@ def render_markdown(
         a, b = pair
         lines += [
             f"Figure (c) shows request {a.request.id}: {a.planner} flies "
-            f"{' '.join(a.route)} and {b.planner} flies {' '.join(b.route)}.",
+            f"{' '.join(a.route)} and {b.planner} flies {' '.join(b.route)} (the pair of "
+            "`wind.pair`).",
+            "",
+        ]
+    else:
+        lines += [
+            "Figure (c): no request has two delivered routes of the same length and stops "
+            "that differ enough in wind (`skyroute.simulation.pairs`), so none is drawn.",
             "",
         ]
     lines += [
