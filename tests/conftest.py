@@ -46,6 +46,20 @@ def m200() -> DroneSpec:
     return get_drone("m200v2")
 
 
+def points_network(xy: list[tuple[float, float]], range_m: float, pads: int = 1) -> Network:
+    """Stations A0, A1, ... at the given local x, y [m], linked within ``range_m``."""
+    proj = LocalProjection(151.2, -33.87)
+    x = np.array([p[0] for p in xy])
+    y = np.array([p[1] for p in xy])
+    lon, lat = proj.inverse(x, y)
+    n = len(xy)
+    return Network.build(
+        projection=proj, name="hand", ids=[f"A{i}" for i in range(n)],
+        names=[f"A{i}" for i in range(n)], lon=lon, lat=lat, altitude_m=np.zeros(n),
+        pads=np.full(n, pads), los_range_m=range_m, clearance_m=5.0,
+    )
+
+
 def line_network(
     spacing_m: float,
     n: int = 4,

@@ -81,8 +81,8 @@ def test_presets() -> None:
     assert paper.sensitivity_scales == SENSITIVITY_SCALES == (10.0, 15.0, 20.0, 30.0, 50.0)
     x50 = preset_config("paper-x50")
     assert x50.distance_scale == 50.0
-    assert x50.reserve_pct is None
-    assert x50.drone_spec().reserve_fraction == 0.2  # the catalogue's
+    assert x50.reserve_pct == 0.0  # the scale alone: a reserve is its own option
+    assert x50.drone_spec().reserve_fraction == 0.0
     assert x50.sensitivity_scales == ()
     with pytest.raises(ValueError, match="preset: got 'x'"):
         preset_config("x")
@@ -136,12 +136,12 @@ def test_report_sections_and_progress_lines(tmp_path) -> None:
     assert "## Scale sensitivity" in report
     assert "| planner | x10 h / % batt. | x50 h / % batt. |" in report
     assert "8 requests each" in report
-    for text in ("exhaustive is the fastest", "LOS is faster than every other method",
-                 "the three flagships", "at low intermediate-node counts only",
-                 "slightly less energy than LOS", "slightly less energy than the flagships",
-                 "exhaustive uses the least energy", "most with a crosswind",
-                 "optimal delivers no later"):
-        assert text in report
+    for key in ("time.exhaustive_fastest", "time.los_faster", "time.flagships_identical",
+                "time.energy_bf_low_counts", "energy.flagships_below_los",
+                "energy.energy_bf_below_flagships", "energy.exhaustive_lowest",
+                "wind.crosswind_costliest", "beyond.optimal_fastest", "los.near_optimal",
+                "wind.pair", "time.flagships_shorter_routes"):
+        assert f"`{key}`" in report
 
 
 @pytest.mark.parametrize(("args", "needle"), [

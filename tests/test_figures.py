@@ -41,7 +41,7 @@ def test_pair_rule_near_equal_length_largest_wind_difference() -> None:
         ],
     }
     pa, pb = pick_alternatives(plans)
-    assert (pa.request.id, pa.planner, pb.planner) == ("q3", "p", "r")
+    assert (pa.request.id, pa.planner, pb.planner) == ("q3", "r", "p")  # facing the wind first
     # q3 no longer qualifies when its lengths differ by more than 5 %
     plans["r"][2] = _plan("q3", "r", b, 10.6, [-170.0, 170.0])
     pa, _ = pick_alternatives(plans)

@@ -7,32 +7,17 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import numpy as np
 import pytest
 from conftest import line_network
+from conftest import points_network as _network
 
 from skyroute.model.charging import ExponentialCharging
 from skyroute.model.evaluate import Context
-from skyroute.model.geo import LocalProjection
-from skyroute.model.network import Network
 from skyroute.model.pads import MemoryPadCalendar
 from skyroute.model.pricing import price_segments
 from skyroute.model.request import Request
 from skyroute.model.wind import ConstantWind, WindSeries
 from skyroute.planners import get_planner
-
-
-def _network(xy: list[tuple[float, float]], range_m: float, pads: int = 1) -> Network:
-    proj = LocalProjection(151.2, -33.87)
-    x = np.array([p[0] for p in xy])
-    y = np.array([p[1] for p in xy])
-    lon, lat = proj.inverse(x, y)
-    n = len(xy)
-    return Network.build(
-        projection=proj, name="hand", ids=[f"A{i}" for i in range(n)],
-        names=[f"A{i}" for i in range(n)], lon=lon, lat=lat, altitude_m=np.zeros(n),
-        pads=np.full(n, pads), los_range_m=range_m, clearance_m=5.0,
-    )
 
 
 def _cruise_j_per_m(drone) -> float:

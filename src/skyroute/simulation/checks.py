@@ -22,7 +22,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from importlib.resources import files
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 
@@ -30,8 +30,12 @@ from skyroute.model.drones import DroneSpec
 from skyroute.model.pricing import price_segments
 from skyroute.simulation.claims import WindSample, wind_sample
 
-if TYPE_CHECKING:
-    from skyroute.simulation.experiment import ExperimentConfig, ExperimentResult
+ExperimentConfig = Any
+"""An :class:`~skyroute.simulation.experiment.ExperimentConfig` (not imported: the experiment
+module imports this one)."""
+
+ExperimentResult = Any
+"""An :class:`~skyroute.simulation.experiment.ExperimentResult` (likewise)."""
 
 CMU_TABLE = "cmu-m100-cruise.csv"
 """Package data file: the energy table built from the five packaged CMU M100 flights with
@@ -116,7 +120,7 @@ def _sub(config: ExperimentConfig, **changes: object) -> ExperimentConfig:
         recharging=False,
         k_check=(),
         wind_check_model=None,
-        **changes,  # type: ignore[arg-type]
+        **changes,
     )
 
 

@@ -136,9 +136,9 @@ class ExperimentConfig:
     planners
         Planner names.
     wind_speed_mps, wind_from_deg
-        Global wind. The presets' 0 deg (from the north) follows the seed: energy is least
-        with the wind or against it, and least on paths whose segments run north or south,
-        so its global wind blows along the north-south axis.
+        Global wind. The presets' 0 deg (from the north): the seed finds energy least with
+        or against the wind and on segments running north or south, so its wind blows
+        along the north-south axis.
     wind_sweep
         Give each request one of the eight compass winds at ``wind_speed_mps`` instead.
     background_utilisation
@@ -150,20 +150,12 @@ class ExperimentConfig:
     exhaustive_k
         Paths examined by the ``exhaustive`` planner.
     exhaustive_literal
-        Give the ``exhaustive`` planner the seed's literal top-k (Yen over every segment; see
-        :class:`~skyroute.planners.exhaustive.ExhaustivePlanner`).
-    recharging
-        Also run the recharging regime: the same settings at ``recharging_scale``.
-    recharging_scale
-        Distance scale of the recharging regime; ``None``: chosen by
-        :func:`~skyroute.simulation.regime.recharging_scale` on the flown network.
-    k_check
-        Values of k at which the seed's k claim is checked in each regime (empty: not run).
-    k_check_requests
-        Requests of each k-check and wind-check run (at most ``requests``).
-    wind_check_model
-        Energy table with which the wind claim is measured again in each regime
-        (:mod:`skyroute.simulation.checks`; ``None``: not run).
+        The ``exhaustive`` planner's literal top-k (Yen over every segment).
+    recharging, recharging_scale
+        Also run the recharging regime at this scale (``None``: by the criterion of
+        :func:`~skyroute.simulation.regime.recharging_scale`).
+    k_check, k_check_requests, wind_check_model
+        The k values, requests, and energy table of :mod:`skyroute.simulation.checks`.
     sensitivity_scales
         Distance scales at which the same settings are run again, with
         ``sensitivity_requests`` requests, for the report's scale-sensitivity table
@@ -220,12 +212,10 @@ class ExperimentConfig:
             raise ValidationError(
                 f"recharging_scale: got {self.recharging_scale!r}, expected a finite number > 0"
             )
-        for k in self.k_check:
-            if k < 1:
-                raise ValidationError(f"k_check: got {k!r}, expected integers >= 1")
-        if self.k_check_requests < 1:
+        if any(k < 1 for k in self.k_check) or self.k_check_requests < 1:
             raise ValidationError(
-                f"k_check_requests: got {self.k_check_requests}, expected at least 1"
+                f"k_check: got {self.k_check!r} with {self.k_check_requests} requests, "
+                "expected integers >= 1 and at least 1 request"
             )
         for name in (
             "distance_scale",
@@ -304,15 +294,11 @@ def preset_config(name: str) -> ExperimentConfig:
     """The settings of a named preset.
 
     ``paper``
-        The seed's experiment in two regimes, 2000 requests each: the embedded network
-        scaled x10 (its station-to-station distances span the seed's 0-30 km figure bands;
-        one battery covers almost every trip) and the recharging regime at the scale chosen
-        by :func:`~skyroute.simulation.regime.recharging_scale` (trips that need recharging,
-        as in the seed's Figure 3(c)); reserve 0 (the seed's failure rule), wind 6 m/s from
-        the north, every planner; in each regime the k claim checked at
-        :data:`K_CHECK_VALUES` and the wind claim measured again with the energy table
-        built from the CMU flight logs (:data:`~skyroute.simulation.checks.CMU_TABLE`);
-        then the scale-sensitivity runs at :data:`SENSITIVITY_SCALES` with 400 requests each.
+        Two regimes, 2000 requests each: x10 (one battery covers almost every trip) and the
+        recharging regime (:func:`~skyroute.simulation.regime.recharging_scale`); reserve 0,
+        wind 6 m/s from the north, every planner; per regime the k check at
+        :data:`K_CHECK_VALUES` and the wind check with the CMU flight-log table
+        (:mod:`skyroute.simulation.checks`); sensitivity runs at :data:`SENSITIVITY_SCALES`.
     ``paper-x50``
         The seed's scale factor 50 read literally on the real coordinates, and nothing else
         changed (reserve 0 like ``paper``; a reserve is its own option), one regime, no
@@ -361,12 +347,8 @@ class ExperimentResult:
         Wall time of the simulation [s].
     sensitivity
         The runs at the configured sensitivity scales.
-    recharging
-        The recharging regime's run (``config.recharging``), else ``None``.
-    k_check
-        The k-check runs of this regime (:func:`~skyroute.simulation.checks.run_checks`).
-    wind_check
-        The wind-check run of this regime, else ``None``.
+    recharging, k_check, wind_check
+        The recharging regime's run, and this regime's k and wind checks (if run).
     """
 
     config: ExperimentConfig
@@ -461,7 +443,10 @@ def run_experiment(
     result = _simulate(config, progress, log)
     run_checks(result, lambda c: _simulate(c, None, None), log)
     if config.recharging:
-        scale = config.recharging_scale or recharging_scale_of(config)
+        drone, wind = config.drone_spec(), ConstantWind(config.wind_speed_mps, config.wind_from_deg)
+        scale = config.recharging_scale or recharging_scale(
+            load_network(config.network), drone, wind, drone.payload_levels_kg or (0.0,)
+        )
         sub = dataclasses.replace(
             config, distance_scale=scale, recharging=False, sensitivity_scales=()
         )
@@ -507,11 +492,8 @@ def _simulate(
         winds = dict.fromkeys((r.id for r in requests), one)
     planners = {}
     for name in config.planners:
-        options: dict[str, Any] = (
-            {"k": config.exhaustive_k, "literal": config.exhaustive_literal}
-            if name == "exhaustive"
-            else {}
-        )
+        exh = {"k": config.exhaustive_k, "literal": config.exhaustive_literal}
+        options: dict[str, Any] = exh if name == "exhaustive" else {}
         planners[name] = get_planner(name, **options)
     wind_of: Callable[[Request], Wind] = lambda r: winds[r.id]  # noqa: E731
     warm_up()  # compile or load the kernels now, so no planner's first request pays for it
@@ -543,16 +525,6 @@ def _simulate(
     wall = time.perf_counter() - t0
     return ExperimentResult(
         config, network, drone, requests, winds, plans, intermediate_nodes(network, requests), wall
-    )
-
-
-def recharging_scale_of(config: ExperimentConfig) -> float:
-    """The recharging regime's scale for these settings (the criterion of
-    :func:`~skyroute.simulation.regime.recharging_scale`, in the configured wind)."""
-    drone = config.drone_spec()
-    wind = ConstantWind(config.wind_speed_mps, config.wind_from_deg)
-    return recharging_scale(
-        load_network(config.network), drone, wind, drone.payload_levels_kg or (0.0,)
     )
 
 
