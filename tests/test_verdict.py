@@ -132,7 +132,7 @@ def test_pair_needs_same_stops_similar_length_and_a_wind_gap() -> None:
             _plan("q4", "p", a, 10.0, [0.0, 0.0], stops=1),
         ],
         "r": [
-            _plan("q1", "r", b, 10.2, [10.0, 15.0]),           # wind gap 12.5 < 20
+            _plan("q1", "r", b, 10.2, [2.0, 4.0]),             # wind gap 3 < 5
             _plan("q2", "r", b, 10.3, [150.0, 170.0], 2000.0),  # gap 155: the pick
             _plan("q3", "r", b, 11.0, [180.0, 180.0]),          # 9 % longer
             _plan("q4", "r", b, 10.0, [180.0, 180.0]),          # one stop fewer

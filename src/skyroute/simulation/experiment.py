@@ -124,7 +124,8 @@ class ExperimentConfig:
         Time to charge from empty to full [s].
     reserve_pct
         State of charge that must remain on arrival at every node [% of the battery]; 0 is
-        the seed's failure rule ("battery depleted before reaching the next node").
+        the seed's failure rule (a composition fails when the battery runs out before the
+        next node).
         ``None``: the catalogue drone's own reserve.
     pads_per_station
         Replace every station's pad count by this number (stations without pads keep none);

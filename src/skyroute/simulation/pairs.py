@@ -26,7 +26,7 @@ PAIR_DISTANCE_TOLERANCE = 0.05
 PAIR_STOP_TOLERANCE = 0
 """Largest difference of the two routes' numbers of stops."""
 
-PAIR_MIN_WIND_GAP_DEG = 20.0
+PAIR_MIN_WIND_GAP_DEG = 5.0
 """Smallest difference of the two routes' mean absolute relative winds [deg]."""
 
 

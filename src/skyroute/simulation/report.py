@@ -128,11 +128,14 @@ def markdown_table(header: tuple[str, ...] | list[str], rows: list[list[str]]) -
 
 
 def claims(result: ExperimentResult) -> list[Claim]:
-    """The core claims of the seed checked on this run (:mod:`skyroute.simulation.claims`;
+    """The core claims of the seed checked on this run (:mod:`skyroute.simulation.claims`)
+    and how often exhaustive beats optimal (the claims a sweep tallies per cell;
     :func:`skyroute.simulation.verdicts.regime_claims` has every claim)."""
+    from skyroute.simulation.claims_extra import claim_exhaustive_vs_optimal
+
     cap = result.drone.capacity_j
     o = outcomes_from_plans(result.plans, result.intermediate_nodes, cap)
-    return seed_claims(o, wind_sample(result.plans, cap))
+    return [*seed_claims(o, wind_sample(result.plans, cap)), claim_exhaustive_vs_optimal(o)]
 
 
 def unproven_counts(plans: dict[str, list[Plan]]) -> dict[str, tuple[int, int]]:
