@@ -197,3 +197,40 @@ def test_scale_demand_counts_pairs_by_hand(m100) -> None:
     assert d.above_share == pytest.approx(2 / 6)
     km = np.array([1.0] * 4 + [2.0] * 2) * 2.2 * scale
     assert d.first_groups_share == pytest.approx(float(np.mean(km <= 30.0)))
+
+
+# --- the k claim, the qualifier and the wind curve ------------------------------------------
+
+
+def test_k_claim_confirmed_only_when_a_smaller_k_delivers_fewer() -> None:
+    from skyroute.simulation.checks import KOutcome
+    from skyroute.simulation.claims_extra import claim_k
+
+    rows = [KOutcome(1, True, 10, 7, 1.0), KOutcome(100, True, 10, 10, 0.9),
+            KOutcome(1, False, 10, 10, 1.0), KOutcome(100, False, 10, 10, 0.9)]
+    assert claim_k(rows, literal=True).verdict == "confirmed"
+    assert claim_k(rows, literal=False).verdict == "contradicted"
+    assert claim_k(rows[:1], literal=True).verdict == "not checked"
+
+
+def test_qualifier_words() -> None:
+    from skyroute.simulation.verdicts import qualifier
+
+    assert qualifier("confirmed", "contradicted") == (
+        "holds only where a trip needs at most about one battery")
+    assert qualifier("contradicted", "confirmed") == "holds only where trips need recharging"
+    assert qualifier("confirmed", "confirmed") == "holds in both regimes"
+    assert qualifier("contradicted", "contradicted") == "holds in neither regime"
+    assert qualifier("not checked", "not checked") == "not checked"
+
+
+def test_liu_wind_curve_uses_the_seeds_relative_wind(m200) -> None:
+    from skyroute.simulation.checks import liu_wind_power
+
+    # a 1 km leg heading east: tailwind is the wind from the west (compass 270), headwind
+    # from the east (90), crosswind from the north (0)
+    direct = [
+        float(price_segments(m200, [1000.0], [0.0], [0.0], 0.0, 6.0, f).energy_j[0])
+        for f in (270.0, 0.0, 90.0)
+    ]
+    assert liu_wind_power(m200, 6.0, 0.0, (0.0, 90.0, 180.0)) == pytest.approx(direct)
