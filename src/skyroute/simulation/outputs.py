@@ -1,5 +1,6 @@
-"""Writing an experiment's outputs: ``results.csv``, ``plans.json.gz`` (every plan with its
-legs), the figures and ``report.md``."""
+"""Writing an experiment's outputs: ``results.csv`` (and ``results_recharging.csv`` for the
+recharging regime), ``plans.json.gz`` (every plan with its legs), the figures and
+``report.md``."""
 
 from __future__ import annotations
 
@@ -16,6 +17,9 @@ from skyroute.simulation.figures import (
 )
 from skyroute.simulation.plans_file import PLANS_FILE, plans_bytes
 from skyroute.simulation.report import render_markdown, summarise
+
+RECHARGING_CSV = "results_recharging.csv"
+"""The recharging regime's ``results.csv`` (written when that regime ran)."""
 
 
 def write_report(result: ExperimentResult, out: Path) -> list[Path]:
@@ -59,6 +63,10 @@ def write_outputs(
     def build(folder: Path) -> list[Path]:
         atomic_write_text(folder / "results.csv", results_csv(result))
         atomic_write_bytes(folder / PLANS_FILE, plans_bytes(result))
-        return [folder / "results.csv", folder / PLANS_FILE, *write_report(result, folder)]
+        extra = []
+        if result.recharging is not None:  # the recharging regime's rows, same columns
+            extra.append(folder / RECHARGING_CSV)
+            atomic_write_text(extra[0], results_csv(result.recharging))
+        return [folder / "results.csv", *extra, folder / PLANS_FILE, *write_report(result, folder)]
 
     return write_result_dir(out_dir, build, overwrite=overwrite)

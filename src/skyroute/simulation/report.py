@@ -366,6 +366,8 @@ def recharging_lines(result: ExperimentResult) -> list[str]:
     lines = [
         f"## The recharging regime (x{run.config.distance_scale:g})",
         "",
+        "Its rows are in `results_recharging.csv` (the columns of `results.csv`).",
+        "",
         *_settings(run),
         "",
         markdown_table(TABLE_HEADER, table_rows(summaries)),

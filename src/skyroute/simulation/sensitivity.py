@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 from skyroute.model.plan import Plan
 from skyroute.simulation.claims import outcomes_from_plans, seed_claims, wind_sample
+from skyroute.simulation.claims_extra import claim_exhaustive_vs_optimal
 
 
 @dataclass(frozen=True, slots=True)
@@ -64,9 +65,8 @@ def scale_outcome(
     for k, ps in plans.items():
         ok = [p.flown_through for p in ps if p.delivered]
         through[k] = sum(ok) / len(ok) if ok else math.nan
-    verdicts: dict[str, str] = {
-        c.key: c.verdict for c in seed_claims(o, wind_sample(plans, capacity_j))
-    }
+    checked = [*seed_claims(o, wind_sample(plans, capacity_j)), claim_exhaustive_vs_optimal(o)]
+    verdicts: dict[str, str] = {c.key: c.verdict for c in checked}
     requests = len(next(iter(plans.values()), []))
     return ScaleOutcome(scale, requests, n, time_h, energy, delivered, through, verdicts)
 

@@ -123,7 +123,14 @@ class Cell:
         preset = str(options.pop("preset", "paper"))
         if preset not in preset_names():
             raise ValidationError(f"preset: got {preset!r}, expected one of {preset_names()}")
-        base = dataclasses.replace(preset_config(preset), sensitivity_scales=())
+        # one regime per cell, without the main job's extra runs (a grid may set them)
+        base = dataclasses.replace(
+            preset_config(preset),
+            sensitivity_scales=(),
+            recharging=False,
+            k_check=(),
+            wind_check_model=None,
+        )
         return dataclasses.replace(base, seed=self.seed, **options)
 
 
