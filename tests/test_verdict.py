@@ -234,3 +234,11 @@ def test_liu_wind_curve_uses_the_seeds_relative_wind(m200) -> None:
         for f in (270.0, 0.0, 90.0)
     ]
     assert liu_wind_power(m200, 6.0, 0.0, (0.0, 90.0, 180.0)) == pytest.approx(direct)
+
+
+def test_los_literal_says_no_route_when_no_path_reaches_the_destination(m100) -> None:
+    # two pairs of stations 20 km apart: the walk would shuttle A0 -> A1 -> A0 until the guard
+    net = _network([(0.0, 0.0), (300.0, 0.0), (20000.0, 0.0), (20300.0, 0.0)], 500.0)
+    plan = get_planner("los_literal").plan(Context(net, m100), Request("r", "A0", "A3", 0.0, 0.0))
+    assert plan.status == "unsuccessful"
+    assert plan.reason == "no route: no path links A0 to A3"

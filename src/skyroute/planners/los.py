@@ -76,6 +76,9 @@ class LosPlanner:
         visited = {src}
         moves: set[tuple[int, int]] = set()
         c, t = src, float(request.release_s)
+        if self.revisits and pred[src] < 0 and src != dst:  # it would walk until the guard
+            reason = f"no route: no path links {net.ids[src]} to {net.ids[dst]}"
+            return unsuccessful(request, self.name, reason)
         while True:
             if pred[c] >= 0:
                 tail = [c]

@@ -10,6 +10,7 @@ already flown from a stop is stopped as unsuccessful with the reason ``cycle: ..
 both stops it left on a full battery and chose the same next node, so, pad waits aside, it
 would repeat itself forever. Each segment is flown at most once from a stop, so every walk
 ends. The experiment counts the walks the guard stopped (the seed's convergence claim).
+A destination no path reaches is reported as ``no route`` before the walk starts.
 """
 
 from __future__ import annotations
