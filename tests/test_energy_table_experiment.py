@@ -89,6 +89,7 @@ def test_report_states_the_wind_claim(crosswind: ExperimentResult, tmp_path: Pat
     report = (tmp_path / "out" / "report.md").read_text()
     assert any(p.name == "fig_b_energy_vs_relative_wind.png" for p in paths)
     assert "energy model crosswind" in report
-    lines = [line for line in report.splitlines() if "crosswind" in line and "**" in line]
+    lines = [line for line in report.splitlines()
+             if line.startswith("- `wind.crosswind_costliest` **")]
     assert len(lines) == 1, lines
     assert "**confirmed**" in lines[0], lines[0]
