@@ -348,7 +348,8 @@ def test_cli_experiment_folder_export_and_crosscheck(tmp_path, workdir):
     text = scn.read_text()
     assert "distance scale 5;" in text
     assert ">WIND " in text
-    assert ",45.000," in text  # the preset's wind from 45 deg
+    (wind_line,) = [line for line in text.splitlines() if ">WIND " in line]
+    assert ",0.000," in wind_line  # the preset's wind from the north (0 deg)
     out_json = tmp_path / "check.json"
     r = subprocess.run(
         [
