@@ -263,6 +263,9 @@ def test_every_planner_answers_with_a_table(liu_table_path: Path) -> None:
     ctx = Context(net, drone, ConstantWind(6.0, 120.0))
     req = Request("r", "S01", "S36", 0.0, 0.25)
     plans = {name: get_planner(name).plan(ctx, req) for name in planner_names()}
+    # Algorithm 1 as printed may cycle here (its guard stops it); every other planner delivers
+    literal = plans.pop("los_literal")
+    assert literal.delivered or literal.reason.startswith("cycle:"), literal.reason
     assert all(p.delivered for p in plans.values()), {n: p.reason for n, p in plans.items()}
     best = plans["optimal"].delivery_time_s
     assert all(best <= p.delivery_time_s + 1e-6 for p in plans.values())
