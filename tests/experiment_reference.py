@@ -5,7 +5,8 @@ by the sequential experiment (one worker). It was first written by the code befo
 job was parallelised (commit 89ea55b), which the parallel runs matched cell by cell; it was
 rewritten once since, when background traffic started to begin in steady state (which
 changes every run's pads). ``tests/test_experiment_parallel.py`` checks that today's runs, on
-one worker or several, still compute exactly these results. Rewrite it only when results are meant to change::
+one worker or several, still compute exactly these results. Rewrite it only when results are
+meant to change::
 
     python tests/experiment_reference.py tests/data/experiment_reference.json.gz
 

@@ -348,7 +348,8 @@ def test_cli_experiment_folder_export_and_crosscheck(tmp_path, workdir):
     text = scn.read_text()
     assert "distance scale 5;" in text
     assert ">WIND " in text
-    assert ",45.000," in text  # the preset's wind from 45 deg
+    (wind_line,) = [line for line in text.splitlines() if ">WIND " in line]
+    assert ",0.000," in wind_line  # the preset's wind from the north (0 deg)
     out_json = tmp_path / "check.json"
     r = subprocess.run(
         [
@@ -556,8 +557,8 @@ def _under_a_zone(cruise_altitude_m=None):
     """Two rooftops 10 m and 12 m high, 600 m apart, under a zone closed from 40 to 100 m."""
     import shapely
 
-    from skyroute.model.vertical_limits import VerticalLimits
     from skyroute.model.network import Network
+    from skyroute.model.vertical_limits import VerticalLimits
 
     lat0, lon0 = -33.87, 151.2
     dlon = 1.0 / (111_320.0 * math.cos(math.radians(lat0)))

@@ -21,7 +21,25 @@ QUICK_REQUESTS = 200
 """Requests of ``--quick``."""
 
 
-def _scales(text: str | None) -> tuple[float, ...] | None:
+def _recharging(text: str | None) -> dict[str, Any]:
+    if text is None:
+        return {}
+    word = text.strip().lower()
+    if word == "none":
+        return {"recharging": False}
+    if word == "auto":
+        return {"recharging": True, "recharging_scale": None}
+    try:
+        value = float(word)
+    except ValueError:
+        raise click.BadParameter(
+            f"got {text!r}, expected a number > 0, 'auto' or 'none'",
+            param_hint="'--recharging-scale'",
+        ) from None
+    return {"recharging": True, "recharging_scale": value}
+
+
+def _scales(text: str | None, option: str = "--sensitivity-scales") -> tuple[float, ...] | None:
     if text is None:
         return None
     if text.strip().lower() == "none":
@@ -33,7 +51,7 @@ def _scales(text: str | None) -> tuple[float, ...] | None:
         except ValueError:
             raise click.BadParameter(
                 f"got {part.strip()!r}, expected comma-separated numbers or 'none'",
-                param_hint="'--sensitivity-scales'",
+                param_hint=f"'{option}'",
             ) from None
     return tuple(out)
 
@@ -44,10 +62,10 @@ def _scales(text: str | None) -> tuple[float, ...] | None:
     type=click.Choice(["paper", "paper-x50", "deconflict"]),
     default="paper",
     show_default=True,
-    help="Settings to start from: 'paper' (distance scale 10, reserve 0, scale-sensitivity "
-    "runs), 'paper-x50' (the seed's factor 50 read literally, catalogue reserve) or "
-    "'deconflict' (paper settings, fleets kept apart in the air). See the README's main-job "
-    "section.",
+    help="Settings to start from: 'paper' (the one-battery regime x10 and the recharging "
+    "regime, k and wind checks, scale-sensitivity runs), 'paper-x50' (the seed's factor 50 "
+    "read literally, nothing else changed) or 'deconflict' (x10, fleets kept apart in the "
+    "air). See the README's main-job section.",
 )
 @click.option(
     "--quick",
@@ -96,8 +114,7 @@ def _scales(text: str | None) -> tuple[float, ...] | None:
     "--reserve-pct",
     type=Finite(0.0, 100.0, high_open=True),
     default=None,
-    help="Battery that must remain on arrival at every node [%] [paper: 0; paper-x50: the "
-    "drone's catalogue reserve, 20].",
+    help="Battery that must remain on arrival at every node [%] [presets: 0].",
 )
 @click.option(
     "--pads-per-station",
@@ -115,7 +132,8 @@ def _scales(text: str | None) -> tuple[float, ...] | None:
     "--wind-from",
     type=Finite(),
     default=None,
-    help="Direction the wind blows FROM [deg] [paper: 45].",
+    help="Direction the wind blows FROM [deg] [presets: 0, the north-south axis the seed's "
+    "wind findings imply].",
 )
 @click.option(
     "--wind-sweep",
@@ -159,6 +177,24 @@ def _scales(text: str | None) -> tuple[float, ...] | None:
     help="Requests per sensitivity scale (at most --requests) [paper: 400].",
 )
 @click.option(
+    "--recharging-scale",
+    default=None,
+    help="Distance scale of the recharging regime, 'auto' (the criterion of "
+    "skyroute.simulation.regime.recharging_scale) or 'none' [paper: auto; paper-x50: none].",
+)
+@click.option(
+    "--k-check",
+    default=None,
+    help="Comma-separated k at which the k claim is checked per regime, or 'none' "
+    "[paper: 1,10,100].",
+)
+@click.option(
+    "--exhaustive-literal",
+    is_flag=True,
+    help="The exhaustive planner searches Yen over every segment (the seed's top-k read "
+    "literally) instead of the segments one battery flies.",
+)
+@click.option(
     "--network",
     "network_path",
     default=None,
@@ -200,6 +236,9 @@ def experiment_cmd(
     requests_per_day: float | None,
     sensitivity_scales: str | None,
     sensitivity_requests: int | None,
+    recharging_scale: str | None,
+    k_check: str | None,
+    exhaustive_literal: bool,
     network_path: str | None,
     energy_model: str | None,
     out_dir: str,
@@ -253,8 +292,20 @@ def experiment_cmd(
         changes["planners"] = tuple(n.strip() for n in planner_list.split(",") if n.strip())
     if wind_sweep:
         changes["wind_sweep"] = True
+    if exhaustive_literal:
+        changes["exhaustive_literal"] = True
+    changes.update(_recharging(recharging_scale))
+    ks = _scales(k_check, "--k-check")
+    if ks is not None:
+        if any(k != int(k) or k < 1 for k in ks):
+            raise click.BadParameter(
+                f"got {k_check!r}, expected integers >= 1 or 'none'", param_hint="'--k-check'"
+            )
+        changes["k_check"] = tuple(int(k) for k in ks)
+    keep_none = {"recharging_scale"}
     config = dataclasses.replace(
-        preset_config(preset), **{k: v for k, v in changes.items() if v is not None}
+        preset_config(preset),
+        **{k: v for k, v in changes.items() if v is not None or k in keep_none},
     )
     with file_options(
         ("--network", network_path, NETWORK_FILE),

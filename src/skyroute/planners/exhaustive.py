@@ -10,6 +10,11 @@ the context, see :func:`_paths`). Under a constant wind with linear charging and
 (the experiment's case) the stop choice of all paths runs compiled in one call
 (:mod:`skyroute.planners._exhaustive_numba`) and only the chosen path is evaluated; it makes
 the choice of the Python search below, which evaluates every path, bit for bit.
+
+``literal=True`` is the seed's top-k read literally: Yen over every segment, so a path may
+contain a segment no battery can fly; such a path is an unsuccessful composition, and the
+request is unsuccessful when all k are (the Python search runs: the compiled choice assumes
+flyable segments).
 """
 
 from __future__ import annotations
@@ -116,9 +121,13 @@ class ExhaustivePlanner:
     ----------
     k
         Number of shortest loopless paths examined (default 100, as in the seed).
+    literal
+        Search Yen over every segment instead of the segments one full battery flies (see
+        the module docstring).
     """
 
     k: int = 100
+    literal: bool = False
     name: str = "exhaustive"
 
     def __post_init__(self) -> None:
@@ -130,14 +139,14 @@ class ExhaustivePlanner:
     def plan(self, ctx: Context, request: Request) -> Plan:
         """Plan a request (see the module docstring)."""
         src, dst = validate_request(request, ctx.network, ctx.drone)
-        nodes, ptr = _paths(ctx, request, src, dst, self.k)
+        nodes, ptr = _paths(ctx, request, src, dst, self.k, self.literal)
         n_paths = len(ptr) - 1
         if not n_paths:
             return unsuccessful(
                 request, self.name, "no route: no path of flyable segments reaches the destination"
             )
         best: Plan | None = None
-        chosen = _compiled_choice(ctx, request, nodes, ptr)
+        chosen = None if self.literal else _compiled_choice(ctx, request, nodes, ptr)
         if chosen is not None and chosen[0] >= 0:
             index, taken = chosen
             best = self._evaluate(ctx, request, nodes[ptr[index] : ptr[index + 1]], taken)
@@ -169,19 +178,21 @@ class ExhaustivePlanner:
 
 
 def _paths(
-    ctx: Context, request: Request, src: int, dst: int, k: int
+    ctx: Context, request: Request, src: int, dst: int, k: int, literal: bool = False
 ) -> tuple[IntArray, IntArray]:
     """Yen's paths of a request as flat arrays (path ``i``: ``nodes[ptr[i]:ptr[i + 1]]``).
 
     Memoised in the context: with the network, drone and wind of the context fixed, the
-    segments Yen may use (those a full battery flies, :func:`flyable`) depend only on the
-    payload and the wind state at the release time, so requests with the same endpoints,
-    payload and wind state share one search.
+    segments Yen may use (those a full battery flies, :func:`flyable`; every segment when
+    ``literal``) depend only on the payload and the wind state at the release time, so
+    requests with the same endpoints, payload and wind state share one search.
     """
-    key = ("exhaustive-paths", k, src, dst, float(request.payload_kg),
+    key = ("exhaustive-paths", k, literal, src, dst, float(request.payload_kg),
            ctx.wind.state_at(request.release_s))
 
     def compute() -> tuple[IntArray, IntArray]:
+        if literal:
+            return _yen(ctx, ctx.network.length_m, src, dst, k)
         ok = flyable(ctx, request.payload_kg, request.release_s)
         return _yen(ctx, np.where(ok, ctx.network.length_m, np.inf), src, dst, k)
 

@@ -30,8 +30,10 @@ from skyroute.model.plan import Plan
 from skyroute.model.request import Request
 from skyroute.model.wind import ConstantWind
 from skyroute.planners import planner_names, warm_up
+from skyroute.simulation.checks import KOutcome, WindCheck, cmu_table_path, run_checks
 from skyroute.simulation.conflicts import DEFAULT_HEADWAY_S
 from skyroute.simulation.jobs import JobProgress, Simulation, run_simulations
+from skyroute.simulation.regime import recharging_scale
 from skyroute.simulation.sensitivity import ScaleOutcome, scale_outcome
 from skyroute.simulation.simulator import Background
 from skyroute.simulation.workload import generate_requests
@@ -72,6 +74,9 @@ network until its farthest station pair is about this far apart."""
 
 SENSITIVITY_SCALES = (10.0, 15.0, 20.0, 30.0, 50.0)
 """Distance scales of the main job's scale-sensitivity table."""
+
+K_CHECK_VALUES = (1, 10, 100)
+"""Values of k at which the ``paper`` preset checks the seed's k claim."""
 
 
 def paper_distance_scale(network: Network, band_km: float = PAPER_DISTANCE_BAND_KM) -> float:
@@ -120,7 +125,8 @@ class ExperimentConfig:
         Time to charge from empty to full [s].
     reserve_pct
         State of charge that must remain on arrival at every node [% of the battery]; 0 is
-        the seed's failure rule ("battery depleted before reaching the next node").
+        the seed's failure rule (a composition fails when the battery runs out before the
+        next node).
         ``None``: the catalogue drone's own reserve.
     pads_per_station
         Replace every station's pad count by this number (stations without pads keep none);
@@ -132,7 +138,9 @@ class ExperimentConfig:
     planners
         Planner names.
     wind_speed_mps, wind_from_deg
-        Global wind.
+        Global wind. The presets' 0 deg (from the north): the seed finds energy least with
+        or against the wind and on segments running north or south, so its wind blows
+        along the north-south axis.
     wind_sweep
         Give each request one of the eight compass winds at ``wind_speed_mps`` instead.
     background_utilisation
@@ -143,6 +151,13 @@ class ExperimentConfig:
         Energy model JSON to fly with instead of the drone's own.
     exhaustive_k
         Paths examined by the ``exhaustive`` planner.
+    exhaustive_literal
+        The ``exhaustive`` planner's literal top-k (Yen over every segment).
+    recharging, recharging_scale
+        Also run the recharging regime at this scale (``None``: by the criterion of
+        :func:`~skyroute.simulation.regime.recharging_scale`).
+    k_check, k_check_requests, wind_check_model
+        The k values, requests, and energy table of :mod:`skyroute.simulation.checks`.
     sensitivity_scales
         Distance scales at which the same settings are run again, with
         ``sensitivity_requests`` requests, for the report's scale-sensitivity table
@@ -172,12 +187,18 @@ class ExperimentConfig:
     seed: int = 0
     planners: tuple[str, ...] = field(default_factory=lambda: tuple(planner_names()))
     wind_speed_mps: float = 6.0
-    wind_from_deg: float = 45.0
+    wind_from_deg: float = 0.0
     wind_sweep: bool = False
     background_utilisation: float = 0.2
     requests_per_day: float = 200.0
     energy_model: str | None = None
     exhaustive_k: int = 100
+    exhaustive_literal: bool = False
+    recharging: bool = False
+    recharging_scale: float | None = None
+    k_check: tuple[int, ...] = ()
+    k_check_requests: int = 200
+    wind_check_model: str | None = None
     sensitivity_scales: tuple[float, ...] = ()
     sensitivity_requests: int = 400
     preset: str = "paper"
@@ -187,10 +208,19 @@ class ExperimentConfig:
 
     def __post_init__(self) -> None:
         if not 1 <= self.requests <= MAX_REQUESTS:
-            raise ValidationError(
-                f"requests: got {self.requests}, expected 1 to {MAX_REQUESTS}"
-            )
+            raise ValidationError(f"requests: got {self.requests}, expected 1 to {MAX_REQUESTS}")
         check_seed("seed", self.seed)
+        if self.recharging_scale is not None and not (
+            math.isfinite(self.recharging_scale) and self.recharging_scale > 0
+        ):
+            raise ValidationError(
+                f"recharging_scale: got {self.recharging_scale!r}, expected a finite number > 0"
+            )
+        if any(k < 1 for k in self.k_check) or self.k_check_requests < 1:
+            raise ValidationError(
+                f"k_check: got {self.k_check!r} with {self.k_check_requests} requests, "
+                "expected integers >= 1 and at least 1 request"
+            )
         for name in (
             "distance_scale",
             "speed_mps",
@@ -268,16 +298,19 @@ def preset_config(name: str) -> ExperimentConfig:
     """The settings of a named preset.
 
     ``paper``
-        The seed's experiment on the embedded network scaled x10 (its station-to-station
-        distances span the seed's 0-30 km figure bands), reserve 0 (the seed's failure
-        rule), 2000 requests, every planner, and the scale-sensitivity runs at
-        :data:`SENSITIVITY_SCALES` with 400 requests each.
+        Two regimes, 2000 requests each: x10 (one battery covers almost every trip) and the
+        recharging regime (:func:`~skyroute.simulation.regime.recharging_scale`); reserve 0,
+        wind 6 m/s from the north, every planner; per regime the k check at
+        :data:`K_CHECK_VALUES` and the wind check with the CMU flight-log table
+        (:mod:`skyroute.simulation.checks`); sensitivity runs at :data:`SENSITIVITY_SCALES`.
     ``paper-x50``
-        The seed's scale factor 50 read literally on the real coordinates, with the
-        catalogue drone's 20 % reserve (the settings of earlier releases), no sensitivity runs.
+        The seed's scale factor 50 read literally on the real coordinates, and nothing else
+        changed (reserve 0 like ``paper``; a reserve is its own option), one regime, no
+        sensitivity runs.
     ``deconflict``
         The ``paper`` settings with every fleet deconflicted in the air at the 5 s headway
-        (ours, beyond the seed), compared with the same requests without; no sensitivity runs.
+        (ours, beyond the seed), compared with the same requests without; one regime (x10),
+        no checks, no sensitivity runs.
 
     Raises
     ------
@@ -285,14 +318,17 @@ def preset_config(name: str) -> ExperimentConfig:
         For an unknown name (the message lists the valid ones).
     """
     if name == "paper":
-        return ExperimentConfig(sensitivity_scales=SENSITIVITY_SCALES)
+        return ExperimentConfig(
+            sensitivity_scales=SENSITIVITY_SCALES,
+            recharging=True,
+            k_check=K_CHECK_VALUES,
+            wind_check_model=cmu_table_path(),
+        )
     if name == "deconflict":
         return ExperimentConfig(deconflict=True, preset="deconflict")
     if name == "paper-x50":
-        return ExperimentConfig(distance_scale=50.0, reserve_pct=None, preset="paper-x50")
-    raise ValidationError(
-        f"preset: got {name!r}, expected one of {', '.join(preset_names())}"
-    )
+        return ExperimentConfig(distance_scale=50.0, preset="paper-x50")
+    raise ValidationError(f"preset: got {name!r}, expected one of {', '.join(preset_names())}")
 
 
 @dataclass
@@ -322,6 +358,8 @@ class ExperimentResult:
         The runs at the configured sensitivity scales.
     undeconflicted
         With ``deconflict``: the same requests planned without deconfliction.
+    recharging, k_check, wind_check
+        The recharging regime's run, and this regime's k and wind checks (if run).
     """
 
     config: ExperimentConfig
@@ -334,6 +372,9 @@ class ExperimentResult:
     wall_s: float
     sensitivity: list[ScaleOutcome] = field(default_factory=list)
     undeconflicted: dict[str, list[Plan]] | None = None
+    recharging: ExperimentResult | None = None
+    k_check: list[KOutcome] = field(default_factory=list)
+    wind_check: WindCheck | None = None
 
     def rows(self) -> list[dict[str, Any]]:
         """One row per request and planner (the columns of ``results.csv``)."""
@@ -418,27 +459,29 @@ def run_experiment(
         this number.
     """
     n = min(config.sensitivity_requests, config.requests)
-    configs = [config] + [
-        dataclasses.replace(config, distance_scale=scale, requests=n, sensitivity_scales=())
+    configs = [config]
+    if config.recharging:  # the second regime, where trips need recharging
+        drone = config.drone_spec()
+        wind = ConstantWind(config.wind_speed_mps, config.wind_from_deg)
+        scale = config.recharging_scale or recharging_scale(
+            load_network(config.network), drone, wind, drone.payload_levels_kg or (0.0,)
+        )
+        configs.append(
+            dataclasses.replace(
+                config, distance_scale=scale, recharging=False, sensitivity_scales=()
+            )
+        )
+    regimes = len(configs)
+    configs += [
+        dataclasses.replace(
+            config, distance_scale=scale, requests=n, sensitivity_scales=(), recharging=False
+        )
         for scale in config.sensitivity_scales
     ]
     inputs = [_inputs(c) for c in configs]
     sims = [
-        Simulation(
-            f"x{c.distance_scale:g}",
-            k > 0,
-            network,
-            drone,
-            requests,
-            winds,
-            Background(c.background_utilisation, bg_seed),
-            tuple(c.planners),
-            {"exhaustive": {"k": c.exhaustive_k}},
-            c.conflict_headway_s if c.deconflict else None,
-        )
-        for k, (c, (network, drone, requests, winds, bg_seed)) in enumerate(
-            zip(configs, inputs, strict=True)
-        )
+        _simulation(c, x, k >= regimes)
+        for k, (c, x) in enumerate(zip(configs, inputs, strict=True))
     ]
     if config.deconflict:  # the same requests without deconfliction, for the comparison
         sims.append(dataclasses.replace(sims[0], label=f"{sims[0].label} free", headway_s=None))
@@ -455,16 +498,58 @@ def run_experiment(
     ]
     main = results[0]
     main.undeconflicted = free
-    for scale, run in zip(config.sensitivity_scales, results[1:], strict=True):
+    if config.recharging:
+        main.recharging = results[1]
+    for scale, run in zip(config.sensitivity_scales, results[regimes:], strict=True):
         main.sensitivity.append(
             scale_outcome(scale, run.plans, run.intermediate_nodes, run.drone.capacity_j)
         )
+    for regime in (main, main.recharging):
+        if regime is not None:
+            run_checks(regime, lambda c: _run_one(c, workers), log)
     return main
 
 
-def _inputs(
-    config: ExperimentConfig,
-) -> tuple[Network, DroneSpec, list[Request], dict[str, ConstantWind], int]:
+Inputs = tuple[Network, DroneSpec, list[Request], dict[str, ConstantWind], int]
+"""A run's network, drone, request stream, wind per request and background seed."""
+
+
+def _simulation(config: ExperimentConfig, inputs: Inputs, sensitivity: bool) -> Simulation:
+    """The run of ``config`` as the jobs module's :class:`Simulation`."""
+    network, drone, requests, winds, bg_seed = inputs
+    return Simulation(
+        f"x{config.distance_scale:g}",
+        sensitivity,
+        network,
+        drone,
+        requests,
+        winds,
+        Background(config.background_utilisation, bg_seed),
+        tuple(config.planners),
+        {"exhaustive": {"k": config.exhaustive_k, "literal": config.exhaustive_literal}},
+        config.conflict_headway_s if config.deconflict else None,
+    )
+
+
+def _run_one(config: ExperimentConfig, workers: int) -> ExperimentResult:
+    """One run of ``config`` (its planners spread over ``workers``), for the checks."""
+    inputs = _inputs(config)
+    t0 = time.perf_counter()
+    (plans,) = run_simulations([_simulation(config, inputs, False)], workers)
+    network, drone, requests, winds, _ = inputs
+    return ExperimentResult(
+        config,
+        network,
+        drone,
+        requests,
+        winds,
+        plans,
+        intermediate_nodes(network, requests),
+        time.perf_counter() - t0,
+    )
+
+
+def _inputs(config: ExperimentConfig) -> Inputs:
     """A run's network, drone, request stream, wind per request and background seed."""
     network = config.flown_network()
     drone = config.drone_spec()
