@@ -3,8 +3,9 @@
 ``tests/data/experiment_reference.json.gz`` holds the short runs of :data:`CASES` as computed
 by the sequential experiment (one worker). It was first written by the code before the main
 job was parallelised (commit 89ea55b), which the parallel runs matched cell by cell; it was
-rewritten once since, when background traffic started to begin in steady state (which
-changes every run's pads). ``tests/test_experiment_parallel.py`` checks that today's runs, on
+rewritten since when results were meant to change: background traffic starting in steady
+state (every run's pads), and the presets of the verdict on the seed (the wind from the
+north, the recharging regime). ``tests/test_experiment_parallel.py`` checks that today's runs, on
 one worker or several, still compute exactly these results. Rewrite it only when results are
 meant to change::
 
@@ -46,6 +47,8 @@ SHORT = {
     "planners": PLANNERS,
     "sensitivity_scales": (30.0, 50.0),
     "sensitivity_requests": 25,
+    "k_check": (),
+    "wind_check_model": None,
 }
 
 

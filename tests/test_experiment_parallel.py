@@ -42,7 +42,8 @@ def test_progress_covers_every_run_and_names_the_stage(monkeypatch) -> None:
     config = type(config)(**{**config.as_dict(), "requests": 10, "sensitivity_requests": 5,
                              "planners": ("los", "optimal")})
     run_experiment(config, progress=lambda d, t, s: seen.append((d, t, s)), workers=2)
-    total = 10 * 2 + 2 * 5 * 2
+    regimes = 2 if config.recharging else 1  # x10 and the recharging regime
+    total = regimes * 10 * 2 + 2 * 5 * 2
     assert {t for _, t, _ in seen} == {total}
     assert seen[-1][0] == total
     assert [d for d, _, _ in seen] == sorted(d for d, _, _ in seen)

@@ -28,13 +28,21 @@ TIMING_COLUMNS = ("compute_ms",)
 
 
 def snapshot(result: ExperimentResult) -> dict[str, Any]:
-    """The run's results without timings: ``columns``, ``rows`` (CSV text) and ``sensitivity``."""
+    """The run's results without timings: ``columns``, ``rows`` (CSV text), ``sensitivity``
+    and, with a recharging regime, its rows as ``recharging_rows``."""
+    header, rows = _rows(result)
+    sensitivity = json.loads(json.dumps([dataclasses.asdict(o) for o in result.sensitivity]))
+    out = {"columns": header, "rows": rows, "sensitivity": sensitivity}
+    if result.recharging is not None:
+        out["recharging_rows"] = _rows(result.recharging)[1]
+    return out
+
+
+def _rows(result: ExperimentResult) -> tuple[list[str], list[list[str]]]:
     reader = csv.reader(io.StringIO(results_csv(result)))
     header = next(reader)
     keep = [i for i, name in enumerate(header) if name not in TIMING_COLUMNS]
-    rows = [[row[i] for i in keep] for row in reader]
-    sensitivity = json.loads(json.dumps([dataclasses.asdict(o) for o in result.sensitivity]))
-    return {"columns": [header[i] for i in keep], "rows": rows, "sensitivity": sensitivity}
+    return [header[i] for i in keep], [[row[i] for i in keep] for row in reader]
 
 
 def differences(expected: dict[str, Any], got: dict[str, Any], limit: int = 5) -> list[str]:
@@ -49,6 +57,8 @@ def differences(expected: dict[str, Any], got: dict[str, Any], limit: int = 5) -
         if a != b and len(out) < limit:
             cells = [f"{c}: {x!r} -> {y!r}" for c, x, y in zip(cols, a, b, strict=True) if x != y]
             out.append(f"row {n + 1} ({a[0]}, {a[cols.index('planner')]}): " + ", ".join(cells))
+    if expected.get("recharging_rows") != got.get("recharging_rows") and len(out) < limit:
+        out.append("the recharging regime's rows differ")
     sa, sb = _canonical(expected["sensitivity"]), _canonical(got["sensitivity"])
     if sa != sb and len(out) < limit:
         out.append(f"sensitivity outcomes differ:\n  expected {sa}\n  got      {sb}")
