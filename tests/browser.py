@@ -2,17 +2,18 @@
 
 Playwright's own browser download is not used: the tests launch the system Chromium through
 its executable path. Without it the browser tests are skipped with the reason, except under
-CI (``CI=true``), where ``.ci/run`` installs it and a missing browser is an error.
+CI (``CI=true``), where ``.ci/run`` installs it and a missing browser is an error
+(:func:`needs.unavailable`).
 """
 
 from __future__ import annotations
 
-import os
 import shutil
 from collections.abc import Iterator
 from typing import Any
 
 import pytest
+from needs import unavailable
 
 CHROMIUM_ARGS = [
     "--headless=new",
@@ -34,16 +35,34 @@ def chromium_path() -> str | None:
     return None
 
 
+class UnhurriedBrowser:
+    """A Playwright browser whose pages have no time limits of their own.
+
+    Playwright gives every action and wait 30 s by default, which a heavily loaded machine
+    can exceed; the test's own limit (pytest-timeout, ``pyproject.toml``) bounds them instead.
+    """
+
+    def __init__(self, browser: Any) -> None:
+        self._browser = browser
+
+    def new_page(self, **options: Any) -> Any:
+        page = self._browser.new_page(**options)
+        page.set_default_timeout(0)  # 0: no limit
+        page.set_default_navigation_timeout(0)
+        return page
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._browser, name)
+
+
 @pytest.fixture(scope="module")
 def browser() -> Iterator[Any]:
     path = chromium_path()
     if path is None:
-        if os.environ.get("CI") == "true":
-            pytest.fail("Chromium is not installed (.ci/run installs Debian's chromium)")
-        pytest.skip("Chromium is not installed: apt-get install chromium to run browser tests")
+        unavailable("Chromium is not installed", "apt-get install chromium (.ci/run does)")
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=path, args=CHROMIUM_ARGS)
-        yield b
+        b = p.chromium.launch(executable_path=path, args=CHROMIUM_ARGS, timeout=0)
+        yield UnhurriedBrowser(b)
         b.close()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from browser import browser  # noqa: F401  (the headless Chromium fixture)
+from needs import unavailable
 
 from skyroute.io.geojson import load_network
 from skyroute.model.drones import DroneSpec, get_drone
@@ -29,6 +30,15 @@ def pytest_terminal_summary(
         )
     else:
         terminalreporter.write_line(f"test order: not shuffled (random seeds: {seed})")
+
+
+@pytest.fixture(scope="session")
+def bluesky_installed() -> None:
+    """The BlueSky simulator can be run (else skip; under CI fail: ``tests/needs.py``)."""
+    from skyroute.simulation.crosscheck import bluesky_available
+
+    if not bluesky_available():
+        unavailable("bluesky-simulator is not installed", "pip install 'skyroute[bluesky]'")
 
 
 @pytest.fixture(scope="session")

@@ -1,7 +1,7 @@
 """BlueSky export and cross-check: scenario content, errors, and flights in the real simulator.
 
 The BlueSky runs start the real ``bluesky-simulator`` headless in a child process; they are
-skipped only when that package is not installed.
+skipped only when that package is not installed, and fail then under CI (``tests/needs.py``).
 """
 
 from __future__ import annotations
@@ -31,17 +31,13 @@ from skyroute.model.wind import ConstantWind
 from skyroute.planners import get_planner, planner_names
 from skyroute.simulation.conflicts import segment_conflicts
 from skyroute.simulation.crosscheck import (
-    bluesky_available,
     compare,
     crosscheck,
     error_stats,
     run_bluesky,
 )
 
-needs_bluesky = pytest.mark.skipif(
-    not bluesky_available(),
-    reason="bluesky-simulator is not installed on this platform (pip install 'skyroute[bluesky]')",
-)
+needs_bluesky = pytest.mark.usefixtures("bluesky_installed")  # skips, or fails under CI
 
 GEOD = Geod(ellps="WGS84")
 

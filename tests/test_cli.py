@@ -181,8 +181,9 @@ def test_atomic_write_leaves_nothing_on_failure(tmp_path) -> None:
 
 
 # ----------------------------------------------------------------- compiled kernels and timing
-COMPILE_S = 0.6
-"""Stand-in for the one-off kernel compilation in the tests below [s]."""
+COMPILE_S = 3600.0
+"""Stand-in for the one-off kernel compilation in the test below [s]: the planners' clock
+jumps by this much, far more than any real search takes, however loaded the machine."""
 
 
 def test_kernel_compilation_is_not_counted_in_compute_time(monkeypatch) -> None:
@@ -190,20 +191,23 @@ def test_kernel_compilation_is_not_counted_in_compute_time(monkeypatch) -> None:
     import time
 
     import skyroute.planners
-    from skyroute.planners import _optimal_numba
+    from skyroute.planners import _optimal_numba, base
 
     compiled: list[str] = []
     real_search = _optimal_numba.search
+    real_clock = time.perf_counter
+    offset = [0.0]
 
     def compile_once() -> None:
         if not compiled:
-            time.sleep(COMPILE_S)
+            offset[0] += COMPILE_S  # the compilation, as the planners' clock sees it
             compiled.append("warm-up")
 
     def search(*args, **kwargs):  # type: ignore[no-untyped-def]
         compile_once()  # what numba does on a kernel's first call
         return real_search(*args, **kwargs)
 
+    monkeypatch.setattr(base.time, "perf_counter", lambda: real_clock() + offset[0])
     monkeypatch.setattr(skyroute.planners, "warm_up", compile_once)
     monkeypatch.setattr(_optimal_numba, "search", search)
     code, out, _ = run("plan", "--source", "S01", "--destination", "S20", "--payload-kg", "0.5",
@@ -225,15 +229,23 @@ class _Terminal(io.StringIO):
 def test_a_note_on_a_terminal_says_the_kernels_are_being_compiled(
     monkeypatch, terminal, slow, noted
 ) -> None:
-    import time
+    import threading
 
     import skyroute.planners
     from skyroute.cli.plan import prepare_kernels
 
-    monkeypatch.setattr(skyroute.planners, "warm_up", lambda: time.sleep(COMPILE_S if slow else 0))
+    def note_timers_done() -> None:
+        """Wait for every pending timer: a live one prints its note first."""
+        for thread in threading.enumerate():
+            if isinstance(thread, threading.Timer):
+                thread.join()
+
+    # A slow warm-up outlasts the note's delay (it ends once the note's timer has fired); a
+    # fast one returns at once, a whole second before the note would be due.
+    monkeypatch.setattr(skyroute.planners, "warm_up", note_timers_done if slow else lambda: None)
     err = _Terminal() if terminal else io.StringIO()
-    prepare_kernels(err, note_after_s=0.1)
-    time.sleep(0.2)  # a note cancelled too late would appear by now
+    prepare_kernels(err, note_after_s=1.0)
+    note_timers_done()  # a note cancelled too late would appear by now
     text = err.getvalue()
     assert ("note: compiling the planners' numba kernels" in text) == noted
     if noted:

@@ -8,7 +8,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -201,9 +200,14 @@ def test_ctrl_c_of_the_real_program_keeps_user_files(tmp_path) -> None:
         [sys.executable, "-m", "skyroute.cli", "experiment", "--requests", "3000", "--seed", "1",
          "--out", str(target), "--overwrite"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-    time.sleep(15.0)  # imports, kernel warm-up, and into the simulation (minutes long)
+    assert proc.stderr is not None
+    seen = []  # wait until the first planner is done: into the simulation (minutes long)
+    while not any(text.startswith("planned ") for text in seen):
+        text = proc.stderr.readline()
+        assert text, f"the run ended before its first planner finished: {''.join(seen)}"
+        seen.append(text)
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
+    _, err = proc.communicate()
     assert proc.returncode == 130, err
     assert "Traceback" not in err
     assert snapshot(target) == before

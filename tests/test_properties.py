@@ -409,8 +409,10 @@ def test_the_geojson_fuzz_target_runs() -> None:
     import subprocess
     import sys
 
-    pytest.importorskip("atheris")
+    from needs import require_module
+
+    require_module("atheris", "pip install -e '.[dev]' on Linux x86_64 (.ci/run does)")
     proc = subprocess.run([sys.executable, str(ROOT / "fuzz" / "fuzz_geojson.py"), "-runs=300",
-                           "-seed=1"], capture_output=True, text=True, check=False, timeout=300)
+                           "-seed=1"], capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "Done 300 runs" in proc.stderr

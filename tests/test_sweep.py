@@ -384,7 +384,14 @@ def _start(args: list[str], log: Path) -> subprocess.Popen[bytes]:
 def _stop(proc: subprocess.Popen[bytes]) -> None:
     if proc.poll() is None:
         os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait(timeout=30)
+    proc.wait()
+
+
+def _wait_for_line(proc: subprocess.Popen[bytes], log: Path, line: str) -> None:
+    """Wait until the process has written ``line`` to its log (its readiness signal)."""
+    while line not in log.read_text(errors="replace"):
+        assert proc.poll() is None, log.read_text(errors="replace")
+        time.sleep(0.1)
 
 
 @pytest.fixture
@@ -399,6 +406,7 @@ def cluster(tmp_path: Path) -> Iterator[tuple[str, list[subprocess.Popen[bytes]]
         )
     ]
     try:
+        _wait_for_line(procs[0], tmp_path / "scheduler.log", "Scheduler at:")
         for k in range(2):
             procs.append(
                 _start(
@@ -407,6 +415,8 @@ def cluster(tmp_path: Path) -> Iterator[tuple[str, list[subprocess.Popen[bytes]]
                     tmp_path / f"worker{k}.log",
                 )
             )
+        for k in range(2):  # both workers have joined before the sweep asks for them
+            _wait_for_line(procs[1 + k], tmp_path / f"worker{k}.log", "Registered to:")
         yield address, procs
     finally:
         for p in reversed(procs):
@@ -429,14 +439,12 @@ def test_sweep_on_a_running_cluster_survives_a_killed_worker(
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
     )
-    deadline = time.monotonic() + 300
     while not list((out / "cells").glob("*.json")) if (out / "cells").exists() else True:
         assert sweep.poll() is None, sweep.communicate()[0].decode()
-        assert time.monotonic() < deadline, "no cell finished in 300 s"
-        time.sleep(0.2)
+        time.sleep(0.2)  # poll for the first finished cell
     killed_while_running = sweep.poll() is None
     _stop(procs[1])  # kill -9 one worker (and its nanny): its cells must run elsewhere
-    output, _ = sweep.communicate(timeout=600)
+    output, _ = sweep.communicate()
     text = output.decode()
     assert sweep.returncode == 0, text
     assert killed_while_running

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import os
 import uuid
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from needs import unavailable
 
 from .support import Server, make_tokens, write_grid_network
 
@@ -27,10 +27,8 @@ def pg_database() -> Iterator[Callable[[], str]]:
         with engine.connect() as conn:
             conn.execute(text("SELECT 1"))
     except OperationalError as exc:
-        why = f"PostgreSQL is not running on 127.0.0.1:5432 (start it as .ci/run does): {exc}"
-        if os.environ.get("CI") == "true":
-            pytest.fail(why)
-        pytest.skip(why)
+        unavailable(f"PostgreSQL is not running on 127.0.0.1:5432 ({exc})",
+                    "start it as .ci/run does")
     session_tag = uuid.uuid4().hex[:10]
     made: list[str] = []
 

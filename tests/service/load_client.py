@@ -3,7 +3,8 @@
 Run as ``python load_client.py URL TOKEN --client K --count N --out FILE``. Every booking has
 its own Idempotency-Key; a 503 or a broken connection is retried with the same key (bounded);
 about one booking in four is sent again after it succeeded, to check that the replay returns
-the same booking. Bounded in count and in time (``--deadline-s``).
+the same booking. Bounded in count; no time limit of its own (a loaded machine only makes it
+slower; the calling test's limit, pytest-timeout, ends a run that hangs).
 """
 
 from __future__ import annotations
@@ -47,16 +48,12 @@ def main() -> None:
     ap.add_argument("--t0", type=float, default=1_900_000_000.0)
     ap.add_argument("--spread-s", type=float, default=3 * 3600.0)
     ap.add_argument("--retries", type=int, default=30)
-    ap.add_argument("--deadline-s", type=float, default=240.0)
     args = ap.parse_args()
     rng = random.Random(args.client)
-    stop_at = time.monotonic() + args.deadline_s
     headers = {"Authorization": f"Bearer {args.token}"}
     results: list[dict[str, Any]] = []
-    with httpx.Client(base_url=args.url, headers=headers, timeout=60) as client:
+    with httpx.Client(base_url=args.url, headers=headers, timeout=None) as client:
         for i in range(args.count):
-            if time.monotonic() > stop_at:
-                break
             key = f"client{args.client}-{i}"
             body = order(rng, args.t0, args.spread_s)
             entry: dict[str, Any] = {"key": key, "body": body, "status": None, "id": None}

@@ -24,6 +24,8 @@ SKYROUTE = [sys.executable, "-m", "skyroute.cli"]
 LON0, LAT0 = 151.2, -33.87
 GRID_SCALE = 25.0
 """Distance scale that makes the grid's corner-to-corner deliveries stop to recharge."""
+STOP_GRACE_S = 120.0
+"""How long a stopped server may take to shut down before it is killed [s] (it fails no test)."""
 
 
 def free_port() -> int:
@@ -78,9 +80,7 @@ def write_grid_network(path: Path, pads: int = 1, isolated: bool = True) -> Path
 
 def run_cli(*args: str, check: bool = True) -> subprocess.CompletedProcess[str]:
     """Run the real ``skyroute`` command line."""
-    proc = subprocess.run(
-        [*SKYROUTE, *args], capture_output=True, text=True, timeout=120, check=False
-    )
+    proc = subprocess.run([*SKYROUTE, *args], capture_output=True, text=True, check=False)
     if check and proc.returncode != 0:
         raise AssertionError(f"skyroute {' '.join(args)} failed: {proc.stderr}")
     return proc
@@ -141,8 +141,14 @@ class Server:
         """Base URL, e.g. ``http://127.0.0.1:PORT``."""
         return f"http://127.0.0.1:{self.port}"
 
-    def start(self, log_path: Path, timeout_s: float = 90.0) -> Server:
-        """Start and wait until ``/v1/health`` answers."""
+    def start(self, log_path: Path) -> Server:
+        """Start and wait until every worker answers ``/v1/health``.
+
+        There is no time limit here: a loaded machine only makes the start slower, and the
+        test's own limit (pytest-timeout, ``pyproject.toml``) ends a server that never comes up.
+        A request sent before the workers listen fails at once (connection refused) and is
+        repeated; one sent while a worker is still starting waits for it.
+        """
         self.port = free_port()
         self.log_path = log_path
         cmd = [
@@ -166,22 +172,18 @@ class Server:
             self.proc = subprocess.Popen(
                 cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
             )
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
+        while True:
             if self.proc.poll() is not None:
                 raise AssertionError(f"server exited: {log_path.read_text()[-3000:]}")
             try:
                 # Every worker must be up: ask a few times over separate connections.
                 if all(
-                    httpx.get(f"{self.url}/v1/health", timeout=2).status_code == 200
+                    httpx.get(f"{self.url}/v1/health", timeout=None).status_code == 200
                     for _ in range(self.workers * 2)
                 ):
                     return self
             except httpx.TransportError:
-                pass
-            time.sleep(0.3)
-        self.stop()
-        raise AssertionError(f"server did not start: {log_path.read_text()[-3000:]}")
+                time.sleep(0.1)  # not listening yet: poll again
 
     def stop(self) -> None:
         """SIGTERM the process group and wait; SIGKILL if it lingers."""
@@ -189,7 +191,7 @@ class Server:
             return
         os.killpg(self.proc.pid, signal.SIGTERM)
         try:
-            self.proc.wait(timeout=20)
+            self.proc.wait(timeout=STOP_GRACE_S)
         except subprocess.TimeoutExpired:
             self.kill9()
 
@@ -199,7 +201,7 @@ class Server:
             return
         with contextlib.suppress(ProcessLookupError):
             os.killpg(self.proc.pid, signal.SIGKILL)
-        self.proc.wait(timeout=20)
+        self.proc.wait()
 
     def __enter__(self) -> Server:
         return self
@@ -228,6 +230,26 @@ def overlap_count(db_url: str) -> int:
                     "ON a.station = b.station AND a.pad = b.pad AND a.id < b.id "
                     "AND a.start_s < b.end_s AND b.start_s < a.end_s "
                     "WHERE NOT a.cancelled AND NOT b.cancelled"
+                )
+            ).scalar_one()
+    finally:
+        engine.dispose()
+    return int(n)
+
+
+def lock_waiters(db_url: str) -> int:
+    """Sessions of this PostgreSQL database now waiting for a lock another one holds."""
+    from sqlalchemy import create_engine, text
+
+    from skyroute.service.db import normalise_url
+
+    engine = create_engine(normalise_url(db_url))
+    try:
+        with engine.connect() as conn:
+            n = conn.execute(
+                text(
+                    "SELECT count(*) FROM pg_locks l JOIN pg_stat_activity a ON a.pid = l.pid "
+                    "WHERE NOT l.granted AND a.datname = current_database()"
                 )
             ).scalar_one()
     finally:

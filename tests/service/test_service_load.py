@@ -58,7 +58,7 @@ def start_clients(
 def finish(procs: list[tuple[subprocess.Popen[bytes], Path]]) -> list[dict[str, Any]]:
     entries: list[dict[str, Any]] = []
     for proc, out in procs:
-        assert proc.wait(timeout=400) == 0
+        assert proc.wait() == 0
         entries.extend(json.loads(out.read_text()))
     return entries
 
@@ -114,8 +114,8 @@ def test_kill_9_mid_load_leaves_whole_bookings_and_the_restarted_server_serves(
     token = make_tokens(url, {"fleet": False})["fleet"]
     server = Server(url, grid_path, workers=2).start(tmp_path / "server.log")
     procs = start_clients(server, [token] * 4, tmp_path, PER_CLIENT)
-    deadline = time.monotonic() + 180
-    while len(stored_bookings(url)) < 40 and time.monotonic() < deadline:
+    while len(stored_bookings(url)) < 40:  # mid-load: wait for 40 committed bookings
+        assert any(proc.poll() is None for proc, _ in procs), "the clients ended early"
         time.sleep(0.2)
     server.kill9()
     entries = finish(procs)
@@ -124,7 +124,7 @@ def test_kill_9_mid_load_leaves_whole_bookings_and_the_restarted_server_serves(
     assert len(before) >= 40
     with Server(url, grid_path, workers=2).start(tmp_path / "server2.log") as again:
         headers = auth(token)
-        with httpx.Client(base_url=again.url, headers=headers, timeout=60) as c:
+        with httpx.Client(base_url=again.url, headers=headers, timeout=None) as c:
             for e in entries:
                 key = {"Idempotency-Key": e["key"]}
                 r = c.post("/v1/bookings", json=e["body"], headers=key)

@@ -24,7 +24,7 @@ from skyroute.service.db import make_engine, write_session
 from skyroute.service.migrate import current_revision, head_revision, upgrade
 from skyroute.service.tables import PadReservation
 
-from .support import GRID_SCALE, overlap_count
+from .support import GRID_SCALE, lock_waiters, overlap_count
 
 pytestmark = pytest.mark.xdist_group("service-store")
 
@@ -123,12 +123,12 @@ def test_sqlite_write_transactions_take_the_lock_at_begin(tmp_path: Path) -> Non
     def hold() -> None:
         with write_session(first):  # no statement yet: only the BEGIN
             holding.set()
-            release.wait(10)
+            release.wait()
 
     thread = threading.Thread(target=hold)
     thread.start()
     try:
-        assert holding.wait(10)
+        assert holding.wait()
         t = time.monotonic()
         with pytest.raises(exc.OperationalError, match="locked"), write_session(second):
             pass
@@ -212,7 +212,7 @@ def test_postgresql_conflict_is_replanned_or_refused(
     order = Order(Request("x", "S00", "S22", T0, 0.5))
     alone = state.plan(order, MemoryPadCalendar.for_network(state.network.pads))
     stop = alone.stops[0]
-    taken, go = threading.Event(), threading.Event()
+    taken, done = threading.Event(), threading.Event()
 
     def rival() -> None:
         with write_session(sessions) as session:
@@ -227,13 +227,13 @@ def test_postgresql_conflict_is_replanned_or_refused(
             )
             session.flush()
             taken.set()
-            go.wait(10)
-            time.sleep(0.5)  # the booking is blocked on this row's lock by now
+            # Commit only once the booking waits for this row's lock (it planned without it).
+            while not done.is_set() and lock_waiters(url) == 0:
+                time.sleep(0.05)
 
     thread = threading.Thread(target=rival)
     thread.start()
-    assert taken.wait(10)
-    go.set()
+    assert taken.wait()
     try:
         if attempts == 1:
             with pytest.raises(BookingConflict, match="after 1 attempts"):
@@ -244,6 +244,7 @@ def test_postgresql_conflict_is_replanned_or_refused(
             held = [(r.station, r.pad, r.start_s) for r in result.booking.reservations]
             assert (stop.station, stop.pad, stop.charge_start_s) not in held
     finally:
+        done.set()
         thread.join()
     engine.dispose()
     assert overlap_count(url) == 0
