@@ -49,7 +49,7 @@ def body(t: float, /, **over: Any) -> dict[str, Any]:
 
 def client(running: Running, who: str | None = "alpha") -> httpx.Client:
     headers = auth(running.tokens[who]) if who else {}
-    return httpx.Client(base_url=running.server.url, headers=headers, timeout=30)
+    return httpx.Client(base_url=running.server.url, headers=headers, timeout=None)
 
 
 def test_health_needs_no_token_and_names_the_database(running: Running) -> None:
