@@ -215,8 +215,8 @@ def auth(token: str) -> dict[str, str]:
     return {"Authorization": f"Bearer {token}"}
 
 
-def overlap_count(db_url: str) -> int:
-    """Pairs of live reservations of one pad whose time ranges overlap (SQL self-join)."""
+def count(db_url: str, sql: str) -> int:
+    """The one integer a ``SELECT count(*) ...`` query returns, on a connection of its own."""
     from sqlalchemy import create_engine, text
 
     from skyroute.service.db import normalise_url
@@ -224,37 +224,30 @@ def overlap_count(db_url: str) -> int:
     engine = create_engine(normalise_url(db_url))
     try:
         with engine.connect() as conn:
-            n = conn.execute(
-                text(
-                    "SELECT count(*) FROM reservations a JOIN reservations b "
-                    "ON a.station = b.station AND a.pad = b.pad AND a.id < b.id "
-                    "AND a.start_s < b.end_s AND b.start_s < a.end_s "
-                    "WHERE NOT a.cancelled AND NOT b.cancelled"
-                )
-            ).scalar_one()
+            n = conn.execute(text(sql)).scalar_one()
     finally:
         engine.dispose()
     return int(n)
+
+
+def overlap_count(db_url: str) -> int:
+    """Pairs of live reservations of one pad whose time ranges overlap (SQL self-join)."""
+    return count(
+        db_url,
+        "SELECT count(*) FROM reservations a JOIN reservations b "
+        "ON a.station = b.station AND a.pad = b.pad AND a.id < b.id "
+        "AND a.start_s < b.end_s AND b.start_s < a.end_s "
+        "WHERE NOT a.cancelled AND NOT b.cancelled",
+    )
 
 
 def lock_waiters(db_url: str) -> int:
     """Sessions of this PostgreSQL database now waiting for a lock another one holds."""
-    from sqlalchemy import create_engine, text
-
-    from skyroute.service.db import normalise_url
-
-    engine = create_engine(normalise_url(db_url))
-    try:
-        with engine.connect() as conn:
-            n = conn.execute(
-                text(
-                    "SELECT count(*) FROM pg_locks l JOIN pg_stat_activity a ON a.pid = l.pid "
-                    "WHERE NOT l.granted AND a.datname = current_database()"
-                )
-            ).scalar_one()
-    finally:
-        engine.dispose()
-    return int(n)
+    return count(
+        db_url,
+        "SELECT count(*) FROM pg_locks l JOIN pg_stat_activity a ON a.pid = l.pid "
+        "WHERE NOT l.granted AND a.datname = current_database()",
+    )
 
 
 def expected_reservations(plan: dict[str, Any]) -> list[tuple[str, int, float, float]]:
