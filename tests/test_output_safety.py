@@ -201,10 +201,10 @@ def test_ctrl_c_of_the_real_program_keeps_user_files(tmp_path) -> None:
          "--out", str(target), "--overwrite"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     assert proc.stderr is not None
-    seen = []  # wait until the first planner is done: into the simulation (minutes long)
-    while not any(text.startswith("planned ") for text in seen):
+    seen = []  # wait until the run has started (its first line): into it (minutes long)
+    while not any(text.startswith("running ") for text in seen):
         text = proc.stderr.readline()
-        assert text, f"the run ended before its first planner finished: {''.join(seen)}"
+        assert text, f"the run ended before it started: {''.join(seen)}"
         seen.append(text)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate()

@@ -243,6 +243,7 @@ def experiment_cmd(
             else:
                 click.echo(text, err=True)
 
+        line(f"running {config.requests} requests with {len(config.planners)} planners")
         result = run_experiment(config, progress=tick, log=line)
     paths = write_outputs(result, out_dir, overwrite=overwrite)
     from rich.console import Console
