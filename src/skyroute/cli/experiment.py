@@ -327,6 +327,7 @@ def experiment_cmd(
             else:
                 click.echo(text, err=True)
 
+        line(f"running {config.requests} requests with {len(config.planners)} planners")
         result = run_experiment(
             config, progress=tick, log=line, workers=workers or available_workers()
         )
