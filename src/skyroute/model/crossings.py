@@ -98,49 +98,45 @@ def find_crossings(network: Network) -> Crossings:
     left, right = left[~shared], right[~shared]
     meet = (lo[left] <= hi[right]) & (hi[left] >= lo[right])
     left, right = left[meet], right[meet]
-    entries: list[tuple[int, int, float]] = []  # (directed segment, point, fraction)
-    pairs: list[tuple[int, int]] = []
-    point = 0
-    for i, j in zip(left.tolist(), right.tolist(), strict=True):
-        fi, fj = _fractions(x, y, int(a[i]), int(b[i]), int(a[j]), int(b[j]))
-        if fi is None or fj is None:
-            continue
-        for u, v, f in ((a[i], b[i], fi), (a[j], b[j], fj)):
-            k_uv = network.segment_index(int(u), int(v))
-            k_vu = network.segment_index(int(v), int(u))
-            entries.append((k_uv, point, f))
-            if k_vu >= 0:
-                entries.append((k_vu, point, 1.0 - f))
-        pairs.append((int(forward[i]), int(forward[j])))
-        point += 1
-    entries.sort()
-    counts = np.bincount(
-        np.asarray([e[0] for e in entries], dtype=np.int64), minlength=n_seg
-    ).astype(np.int64)
+    # where the two lines meet, as fractions along each (vectorised over the pairs)
+    p, q, r, s = a[left], b[left], a[right], b[right]
+    d1x, d1y, d2x, d2y = x[q] - x[p], y[q] - y[p], x[s] - x[r], y[s] - y[r]
+    wx, wy = x[r] - x[p], y[r] - y[p]
+    denom = d1x * d2y - d1y * d2x  # 0 for parallel lines: no single meeting point
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f1 = (wx * d2y - wy * d2x) / denom
+        f2 = (wx * d1y - wy * d1x) / denom
+    e = ENDPOINT_FRACTION
+    inside = (denom != 0.0) & (f1 > e) & (f1 < 1 - e) & (f2 > e) & (f2 < 1 - e)
+    left, right, f1, f2 = left[inside], right[inside], f1[inside], f2[inside]
+    n_points = len(left)
+    points = np.arange(n_points, dtype=np.int64)
+    n = network.n_stations
+    keys = src * n + dst  # CSR order: sorted by start station, then end station
+
+    def index(u: IntArray, v: IntArray) -> IntArray:
+        want = u * n + v
+        at = np.minimum(np.searchsorted(keys, want), len(keys) - 1)
+        return np.where(keys[at] == want, at, -1).astype(np.int64)
+
+    ks, ps, fs = [], [], []
+    for u, v, f in ((a[left], b[left], f1), (a[right], b[right], f2)):
+        k_uv, k_vu = index(u, v), index(v, u)
+        back = k_vu >= 0
+        ks += [k_uv, k_vu[back]]
+        ps += [points, points[back]]
+        fs += [f, 1.0 - f[back]]
+    k = np.concatenate(ks)
+    point = np.concatenate(ps)
+    fraction = np.concatenate(fs)
+    order = np.lexsort((fraction, point, k))
+    k, point, fraction = k[order], point[order], fraction[order]
     indptr = np.zeros(n_seg + 1, dtype=np.int64)
-    np.cumsum(counts, out=indptr[1:])
+    np.cumsum(np.bincount(k, minlength=n_seg), out=indptr[1:])
     return Crossings(
-        n_points=point,
+        n_points=n_points,
         indptr=indptr,
-        point=np.asarray([e[1] for e in entries], dtype=np.int64),
-        fraction=np.asarray([e[2] for e in entries], dtype=np.float64),
-        pair=np.asarray(pairs, dtype=np.int64).reshape(-1, 2),
+        point=point,
+        fraction=fraction,
+        pair=np.column_stack([forward[left], forward[right]]).astype(np.int64).reshape(-1, 2),
     )
-
-
-def _fractions(
-    x: FloatArray, y: FloatArray, p: int, q: int, r: int, s: int
-) -> tuple[float | None, float | None]:
-    """Fractions along p->q and r->s where the two lines meet inside both, else None."""
-    d1 = np.array([x[q] - x[p], y[q] - y[p]])
-    d2 = np.array([x[s] - x[r], y[s] - y[r]])
-    denom = d1[0] * d2[1] - d1[1] * d2[0]
-    if denom == 0.0:  # parallel: overlapping collinear segments share no single point
-        return None, None
-    w = np.array([x[r] - x[p], y[r] - y[p]])
-    f1 = float((w[0] * d2[1] - w[1] * d2[0]) / denom)
-    f2 = float((w[0] * d1[1] - w[1] * d1[0]) / denom)
-    inside = ENDPOINT_FRACTION < f1 < 1 - ENDPOINT_FRACTION and (
-        ENDPOINT_FRACTION < f2 < 1 - ENDPOINT_FRACTION
-    )
-    return (f1, f2) if inside else (None, None)
