@@ -235,6 +235,65 @@ def overlap_count(db_url: str) -> int:
     return int(n)
 
 
+def _count(db_url: str, sql: str, **params: float) -> int:
+    from sqlalchemy import create_engine, text
+
+    from skyroute.service.db import normalise_url
+
+    engine = create_engine(normalise_url(db_url))
+    try:
+        with engine.connect() as conn:
+            n = conn.execute(text(sql), params).scalar_one()
+    finally:
+        engine.dispose()
+    return int(n)
+
+
+def interval_conflicts(db_url: str) -> int:
+    """Pairs of live airspace intervals of different bookings the schema's guard forbids
+    (SQL self-join: one resource, overlapping windows, corridors in opposite directions)."""
+    return _count(
+        db_url,
+        "SELECT count(*) FROM airspace_intervals a JOIN airspace_intervals b "
+        "ON a.resource = b.resource AND a.kind = b.kind AND a.id < b.id "
+        "AND a.booking_id <> b.booking_id AND a.start_s < b.end_s AND b.start_s < a.end_s "
+        "AND (a.kind = 'point' OR a.direction <> b.direction) "
+        "WHERE NOT a.cancelled AND NOT b.cancelled",
+    )
+
+
+def airspace_conflicts(db_url: str, headway_s: float, tol_s: float = 1e-6) -> int:
+    """Pairs of live booked legs of different bookings that meet by the model's rules on a
+    corridor or at a station (SQL self-joins over ``airspace_legs``, not over the intervals
+    the service derives from them): head-on while both are on it or less than the headway
+    apart; one direction with entries or exits less than the headway apart, or overtaking;
+    two passes of one station less than the headway apart."""
+    gap = headway_s - tol_s
+    corridor = _count(
+        db_url,
+        "SELECT count(*) FROM airspace_legs a JOIN airspace_legs b ON a.id < b.id "
+        "AND a.booking_id <> b.booking_id WHERE NOT a.cancelled AND NOT b.cancelled AND ("
+        "(a.origin = b.target AND a.target = b.origin "
+        " AND a.depart_s < b.arrive_s + :gap AND b.depart_s < a.arrive_s + :gap) OR "
+        "(a.origin = b.origin AND a.target = b.target AND ("
+        " abs(a.depart_s - b.depart_s) < :gap OR abs(a.arrive_s - b.arrive_s) < :gap "
+        " OR (a.depart_s - b.depart_s) * (a.arrive_s - b.arrive_s) < 0)))",
+        gap=gap,
+    )
+    passes = (
+        "(SELECT id, booking_id, origin AS station, depart_s AS t FROM airspace_legs "
+        "WHERE NOT cancelled UNION ALL SELECT id, booking_id, target, arrive_s "
+        "FROM airspace_legs WHERE NOT cancelled)"
+    )
+    station = _count(
+        db_url,
+        f"SELECT count(*) FROM {passes} a JOIN {passes} b ON a.station = b.station "
+        "AND a.booking_id < b.booking_id AND abs(a.t - b.t) < :gap",
+        gap=gap,
+    )
+    return corridor + station
+
+
 def expected_reservations(plan: dict[str, Any]) -> list[tuple[str, int, float, float]]:
     """The pads a plan's stops hold, read from the plan JSON alone.
 

@@ -16,6 +16,7 @@ from skyroute.cli._options import (
 )
 from skyroute.cli._types import SEED, Finite
 from skyroute.errors import ValidationError
+from skyroute.model.airspace import DEFAULT_HEADWAY_S
 
 
 def require_service() -> None:
@@ -117,6 +118,20 @@ def require_service() -> None:
     help="The map's default release: this many seconds after the page opens.",
 )
 @click.option(
+    "--headway-s",
+    "headway_s",
+    type=Finite(0.0, 3600.0, low_open=True),
+    default=DEFAULT_HEADWAY_S,
+    show_default=True,
+    help="Seconds between two booked drones on a corridor, station or crossing.",
+)
+@click.option(
+    "--airspace/--no-airspace",
+    default=True,
+    show_default=True,
+    help="Plan bookings around the booked flights and reserve their airspace.",
+)
+@click.option(
     "--log-level",
     type=click.Choice(["critical", "error", "warning", "info", "debug"]),
     default="info",
@@ -144,6 +159,8 @@ def serve(
     idle_timeout: float,
     release_tolerance: float,
     lead_time: float,
+    headway_s: float,
+    airspace: bool,
     log_level: str,
 ) -> None:
     """Serve the booking API (OpenAPI at /openapi.json, docs at /docs).
@@ -178,6 +195,8 @@ def serve(
         idle_timeout_s=idle_timeout,
         release_tolerance_s=release_tolerance,
         lead_time_s=lead_time,
+        headway_s=headway_s,
+        airspace=airspace,
     )
     if outlines is not None:
         from skyroute.cli.plan import read_outlines

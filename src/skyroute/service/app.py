@@ -30,6 +30,7 @@ from skyroute.service.guard import RequestGuard
 from skyroute.service.migrate import upgrade
 from skyroute.service.planning import PlanningState
 from skyroute.service.routes import (
+    airspace,
     bookings,
     health,
     network,
@@ -112,7 +113,7 @@ def create_app(
         retry_after_s=settings.retry_after_s,
     )
     api = APIRouter(prefix=API_PREFIX)
-    for module in (health, network, plans, bookings, reservations, operators):
+    for module in (health, network, plans, bookings, reservations, airspace, operators):
         api.include_router(module.router)
     app.include_router(api)
     app.include_router(page.router)

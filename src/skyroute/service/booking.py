@@ -26,16 +26,17 @@ from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy import exc as sa_exc
-from sqlalchemy import insert, select
+from sqlalchemy import insert, select, update
 from sqlalchemy.orm import Session, selectinload, sessionmaker
 
 from skyroute.errors import SkyrouteError, ValidationError
 from skyroute.model.plan import Plan
 from skyroute.model.request import Request
+from skyroute.service.airspace import DatabaseAirspace
 from skyroute.service.calendar import DatabasePadCalendar
 from skyroute.service.db import read_session, write_session
 from skyroute.service.planning import Order, PlanningState
-from skyroute.service.tables import Booking, PadReservation
+from skyroute.service.tables import AirspaceInterval, AirspaceLeg, Booking, PadReservation
 from skyroute.simulation.simulator import commit
 
 
@@ -126,7 +127,7 @@ def _conflict_kind(error: sa_exc.DBAPIError) -> str:
     if code in ("40001", "40P01"):  # serialization failure, deadlock: retry
         return "busy"
     text = str(orig).lower()
-    if "reservations_no_overlap" in text:  # the SQLite trigger's message
+    if "reservations_no_overlap" in text or "airspace_no_conflict" in text:  # SQLite triggers
         return "overlap"
     if "uq_booking_idem" in text or "bookings.idempotency_key" in text:
         return "idempotency"
@@ -212,6 +213,17 @@ def book(
                 calendar = DatabasePadCalendar(
                     session, state.network, since_s=order.request.release_s, booking_id=booking_id
                 )
+                air = (
+                    DatabaseAirspace(
+                        session,
+                        state.network,
+                        state.crossings,
+                        state.settings.headway_s,
+                        since_s=order.request.release_s,
+                    )
+                    if state.settings.airspace
+                    else None
+                )
             lap("read")
             request = Request(
                 booking_id,
@@ -220,10 +232,16 @@ def book(
                 order.request.release_s,
                 order.request.payload_kg,
             )
-            plan = state.plan(Order(request, order.planner, order.charging), calendar)
+            plan = state.plan(
+                Order(request, order.planner, order.charging),
+                calendar,
+                None if air is None else air.calendar,
+            )
             if not plan.delivered:
                 raise Undeliverable(plan)
             commit(calendar, state.network, plan)  # the stops' reservations, still in memory
+            if air is not None:
+                air.book(plan)  # its flights, checked against the snapshot, still in memory
             booking = Booking(
                 id=booking_id,
                 operator_id=operator_id,
@@ -241,7 +259,7 @@ def book(
             lap("plan")
             with write_session(factory) as session:
                 lap("lock")
-                write_booking(session, booking, calendar)
+                write_booking(session, booking, calendar, air)
             lap("write")
             return BookResult(booking, True, attempt, spent)
         except sa_exc.DBAPIError as error:
@@ -253,25 +271,32 @@ def book(
             if kind == "busy":
                 time.sleep(min(0.05 * attempt, 0.5))
     reason = {
-        "overlap": "concurrent bookings took the pads on every re-plan",
+        "overlap": "concurrent bookings took the pads or the airspace on every re-plan",
         "busy": "the database stayed locked",
         "idempotency": "a concurrent request with the same Idempotency-Key did not finish",
     }.get(last, "conflicts")
     raise BookingConflict(f"booking not committed after {attempts} attempts: {reason}; retry")
 
 
-def write_booking(session: Session, booking: Booking, calendar: DatabasePadCalendar) -> None:
+def write_booking(
+    session: Session,
+    booking: Booking,
+    calendar: DatabasePadCalendar,
+    airspace: DatabaseAirspace | None = None,
+) -> None:
     """Write a booking and everything it holds, in ``session``'s transaction.
 
-    The one place a booking's holdings are written: its row, then its pads' reservations (a
-    multi-row INSERT). Whatever else a booking comes to hold is written here too, in the same
-    transaction, so a booking and its holdings commit together or not at all. ``booking`` is
-    left detached, its ``reservations`` filled from the rows written.
+    The one place a booking's holdings are written: its row, its pads' reservations (a
+    multi-row INSERT), then its flights' legs and airspace intervals (two more), so a booking
+    and its holdings commit together or not at all. ``booking`` is left detached, its
+    ``reservations`` filled from the rows written.
     """
     values = {c.key: getattr(booking, c.key) for c in Booking.__table__.columns}
     session.execute(insert(Booking), [values])
     rows = calendar.write(session)
     booking.reservations = [PadReservation(**row) for row in rows]
+    if airspace is not None:
+        airspace.write(session)
 
 
 def get_booking(session: Session, operator_id: int, booking_id: str) -> Booking:
@@ -329,7 +354,8 @@ def cancel(
     booking_id: str,
     now_s: float | None = None,
 ) -> Booking:
-    """Cancel the caller's booking and free its pads (idempotent for a cancelled one).
+    """Cancel the caller's booking and free its pads and airspace (idempotent for a cancelled
+    one).
 
     Parameters
     ----------
@@ -354,6 +380,10 @@ def cancel(
             booking.cancelled_s = now
             for res in booking.reservations:
                 res.cancelled = True
+            for table in (AirspaceLeg, AirspaceInterval):
+                session.execute(
+                    update(table).where(table.booking_id == booking.id).values(cancelled=True)
+                )
         session.flush()
     return booking
 

@@ -50,6 +50,12 @@ class Principal:
     operator: str
     admin: bool
 
+    def sees(self, owner_id: int | None, booking_id: str | None) -> tuple[bool, str | None]:
+        """Whether a holding of operator ``owner_id`` is the caller's, and the booking id it
+        may see (its own; an admin sees every one)."""
+        mine = owner_id is not None and owner_id == self.operator_id
+        return mine, booking_id if (mine or self.admin) else None
+
 
 def get_state(request: Request) -> ServiceState:
     """The worker's :class:`ServiceState`."""

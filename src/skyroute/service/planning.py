@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 from skyroute.errors import ValidationError
 from skyroute.io.geojson import load_network
+from skyroute.model.airspace import AirspaceCalendar
+from skyroute.model.crossings import Crossings, find_crossings
 from skyroute.model.drones import DroneSpec, load_drone
 from skyroute.model.evaluate import Context
 from skyroute.model.network import Network
@@ -61,6 +63,8 @@ class PlanningState:
         The wind over time.
     context
         Pricing context over an empty calendar; :meth:`plan` swaps in a calendar per request.
+    crossings
+        The network's crossing points (airspace resources, found once).
     """
 
     settings: ServiceSettings
@@ -68,6 +72,7 @@ class PlanningState:
     drone: DroneSpec
     wind: Wind
     context: Context
+    crossings: Crossings
 
     @classmethod
     def from_settings(cls, settings: ServiceSettings) -> PlanningState:
@@ -81,7 +86,8 @@ class PlanningState:
             if settings.wind_file
             else ConstantWind(settings.wind_speed_mps, settings.wind_from_deg)
         )
-        return cls(settings, network, drone, wind, Context(network, drone, wind))
+        context = Context(network, drone, wind)
+        return cls(settings, network, drone, wind, context, find_crossings(network))
 
     def check(self, order: Order) -> None:
         """Validate an order with the model's own rules (field named in the message).
@@ -107,12 +113,15 @@ class PlanningState:
             )
         validate_request(order.request, self.network, self.drone)
 
-    def plan(self, order: Order, calendar: PadCalendar) -> Plan:
-        """Plan an order against a calendar (nothing is reserved)."""
+    def plan(
+        self, order: Order, calendar: PadCalendar, airspace: AirspaceCalendar | None = None
+    ) -> Plan:
+        """Plan an order against a pad calendar and, if given, around the booked flights of
+        ``airspace`` (nothing is reserved)."""
         self.check(order)
         options = {"charging": order.charging} if order.planner == "optimal" else {}
         planner = get_planner(order.planner, **options)
-        return planner.plan(self.context.with_calendar(calendar), order.request)
+        return planner.plan(self.context.with_calendar(calendar, airspace), order.request)
 
     def warm_up(self) -> None:
         """Plan one request so compiled kernels are loaded before the first real one."""

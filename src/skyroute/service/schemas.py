@@ -99,6 +99,18 @@ class ReservationView(BaseModel):
     booking_id: str | None = None
 
 
+class AirspaceLegView(BaseModel):
+    """A booked leg, ``origin`` to ``target`` (station ids) over ``[depart_s, arrive_s]``
+    [s since epoch]; ``booking_id`` only on the caller's own (admins see every one)."""
+
+    origin: str
+    target: str
+    depart_s: float
+    arrive_s: float
+    mine: bool
+    booking_id: str | None = None
+
+
 class HealthOut(BaseModel):
     """Liveness and the kind of database."""
 

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from skyroute.errors import ValidationError
+from skyroute.model.airspace import DEFAULT_HEADWAY_S
 
 ENV_VAR = "SKYROUTE_SERVICE_SETTINGS"
 """Environment variable carrying the settings (JSON) to server workers."""
@@ -71,6 +72,11 @@ class ServiceSettings:
         ``Retry-After`` of a 503 while the database is unreachable [s].
     pool_size
         Database connections each worker keeps open (as many again under a burst).
+    headway_s
+        Headway between two booked drones [s] (docs/model.md, airspace).
+    airspace
+        True: bookings are planned around the booked flights and reserve their airspace;
+        False: pads only (the service before airspace reservations, for comparison).
     """
 
     db_url: str = DEFAULT_DB_URL
@@ -94,13 +100,21 @@ class ServiceSettings:
     lead_time_s: float = 600.0
     retry_after_s: int = 5
     pool_size: int = 5
+    headway_s: float = DEFAULT_HEADWAY_S
+    airspace: bool = True
 
     def __post_init__(self) -> None:
         if not self.db_url.startswith(("sqlite:", "postgresql:", "postgresql+", "postgres:")):
             raise ValidationError(
                 f"db: got {self.db_url!r}, expected sqlite:///FILE or postgresql://..."
             )
-        for name in ("distance_scale", "busy_timeout_s", "read_timeout_s", "idle_timeout_s"):
+        for name in (
+            "distance_scale",
+            "busy_timeout_s",
+            "read_timeout_s",
+            "idle_timeout_s",
+            "headway_s",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValidationError(f"{name}: got {value!r}, expected a finite number > 0")

@@ -14,6 +14,7 @@ from sqlalchemy import (
     ForeignKey,
     Index,
     Integer,
+    SmallInteger,
     String,
     Text,
     UniqueConstraint,
@@ -97,6 +98,42 @@ class PadReservation(Base):
     cancelled: Mapped[bool] = mapped_column(Boolean, default=False)
 
     booking: Mapped[Booking | None] = relationship(back_populates="reservations")
+
+
+class AirspaceLeg(Base):
+    """One leg of a booked flight, ``origin`` to ``target`` (station ids) over
+    ``[depart_s, arrive_s]``; ``cancelled`` legs no longer hold the air."""
+
+    __tablename__ = "airspace_legs"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    booking_id: Mapped[str] = mapped_column(ForeignKey("bookings.id"), index=True)
+    origin: Mapped[str] = mapped_column(String(200))
+    target: Mapped[str] = mapped_column(String(200))
+    depart_s: Mapped[float] = mapped_column(Double)
+    arrive_s: Mapped[float] = mapped_column(Double, index=True)
+    cancelled: Mapped[bool] = mapped_column(Boolean, default=False)
+
+
+class AirspaceInterval(Base):
+    """A window ``[start_s, end_s)`` a booked leg holds on one resource (migration 0003).
+
+    ``kind`` is ``"corridor"`` (``resource`` ``corridor:A-B``, ``direction`` +1 or -1) or
+    ``"point"`` (``point:P``, ``direction`` 0). The database refuses two live rows of
+    different bookings that overlap on one resource (corridors: in opposite directions).
+    """
+
+    __tablename__ = "airspace_intervals"
+    __table_args__ = (Index("ix_airspace_intervals_resource", "resource", "start_s"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    booking_id: Mapped[str] = mapped_column(ForeignKey("bookings.id"), index=True)
+    kind: Mapped[str] = mapped_column(String(16))
+    resource: Mapped[str] = mapped_column(String(64))
+    direction: Mapped[int] = mapped_column(SmallInteger)
+    start_s: Mapped[float] = mapped_column(Double)
+    end_s: Mapped[float] = mapped_column(Double)
+    cancelled: Mapped[bool] = mapped_column(Boolean, default=False)
 
 
 class Setting(Base):

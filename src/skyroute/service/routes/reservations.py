@@ -47,7 +47,7 @@ def reservations(
     )
     out = []
     for row, owner in rows:
-        mine = owner is not None and owner == principal.operator_id
+        mine, booking_id = principal.sees(owner, row.booking_id)
         out.append(
             ReservationView(
                 station=row.station,
@@ -55,7 +55,7 @@ def reservations(
                 start_s=row.start_s,
                 end_s=row.end_s,
                 mine=mine,
-                booking_id=row.booking_id if (mine or principal.admin) else None,
+                booking_id=booking_id,
             )
         )
     return out
