@@ -3,7 +3,8 @@
 Run as ``python load_client.py URL TOKEN --client K --count N --out FILE``. Every booking has
 its own Idempotency-Key; a 503 or a broken connection is retried with the same key (bounded);
 about one booking in four is sent again after it succeeded, to check that the replay returns
-the same booking. Bounded in count and in time (``--deadline-s``).
+the same booking. ``--mix meet`` books neighbour deliveries that meet head-on or cross.
+Bounded in count and in time (``--deadline-s``).
 """
 
 from __future__ import annotations
@@ -24,11 +25,23 @@ FAR = [
     if abs(int(a[1]) - int(b[1])) == 2 or abs(int(a[2]) - int(b[2])) == 2
 ]
 """Pairs two grid cells apart: at the test scale most of them must stop to recharge."""
+MEET = [
+    pair
+    for a, b, c, d in [
+        ("S00", "S10", "S10", "S00"),  # head-on on one corridor
+        ("S01", "S11", "S11", "S01"),
+        ("S00", "S11", "S10", "S01"),  # two diagonals crossing mid-square
+        ("S01", "S12", "S11", "S02"),
+        ("S10", "S21", "S20", "S11"),
+    ]
+    for pair in ((a, b), (c, d))
+]
+"""Neighbour deliveries that meet head-on or cross when released together (``--mix meet``)."""
 
 
-def order(rng: random.Random, t0: float, spread_s: float) -> dict[str, Any]:
-    """A random delivery across the grid released within ``spread_s`` of ``t0``."""
-    source, destination = rng.choice(FAR)
+def order(rng: random.Random, t0: float, spread_s: float, pairs: list[Any]) -> dict[str, Any]:
+    """A random delivery of ``pairs`` released within ``spread_s`` of ``t0``."""
+    source, destination = rng.choice(pairs)
     return {
         "source": source,
         "destination": destination,
@@ -48,6 +61,7 @@ def main() -> None:
     ap.add_argument("--spread-s", type=float, default=3 * 3600.0)
     ap.add_argument("--retries", type=int, default=30)
     ap.add_argument("--deadline-s", type=float, default=240.0)
+    ap.add_argument("--mix", choices=["far", "meet"], default="far")
     args = ap.parse_args()
     rng = random.Random(args.client)
     stop_at = time.monotonic() + args.deadline_s
@@ -58,7 +72,7 @@ def main() -> None:
             if time.monotonic() > stop_at:
                 break
             key = f"client{args.client}-{i}"
-            body = order(rng, args.t0, args.spread_s)
+            body = order(rng, args.t0, args.spread_s, FAR if args.mix == "far" else MEET)
             entry: dict[str, Any] = {"key": key, "body": body, "status": None, "id": None}
             statuses = []
             for _ in range(args.retries):

@@ -150,6 +150,7 @@ def test_plan_is_the_cli_plan_and_reserves_nothing(running: Running, grid_path: 
     for plan in (want, got, got_again):
         plan.pop("compute_ms")
         plan.pop("request")
+    want.pop("context")  # the CLI's record of its options; the service's are its settings
     assert got == want
     assert got_again == want
     assert want["stops"] >= 1

@@ -21,8 +21,10 @@ import pytest
 
 from .support import (
     Server,
+    airspace_conflicts,
     auth,
     expected_reservations,
+    interval_conflicts,
     make_tokens,
     overlap_count,
     same_reservations,
@@ -44,13 +46,13 @@ def database(kind: str, tmp_path: Path, request: pytest.FixtureRequest) -> str:
 
 
 def start_clients(
-    server: Server, tokens: list[str], tmp_path: Path, count: int
+    server: Server, tokens: list[str], tmp_path: Path, count: int, *extra: str
 ) -> list[tuple[subprocess.Popen[bytes], Path]]:
     procs = []
     for k, token in enumerate(tokens):
         out = tmp_path / f"client{k}.json"
         cmd = [sys.executable, str(CLIENT), server.url, token, "--client", str(k)]
-        cmd += ["--count", str(count), "--out", str(out)]
+        cmd += ["--count", str(count), "--out", str(out), *extra]
         procs.append((subprocess.Popen(cmd), out))
     return procs
 
@@ -104,6 +106,47 @@ def test_concurrent_bookings_never_double_book_a_pad(
     waits = [leg["wait_s"] for b in stored for leg in b["plan"]["legs"] if leg["kind"] == "stop"]
     assert len(waits) > CLIENTS * PER_CLIENT / 2
     assert sum(w > 0 for w in waits) > 20
+
+
+MEET_CLIENTS = 16
+MEET_PER_CLIENT = 6
+
+
+@pytest.mark.parametrize("kind", ["sqlite", "postgresql"])
+def test_concurrent_bookings_that_would_meet_are_planned_apart(
+    kind: str, tmp_path: Path, grid_path: Path, request: pytest.FixtureRequest
+) -> None:
+    """16 clients book head-on and crossing neighbour deliveries released within 10 minutes:
+    every booking commits, and self-joins over the stored legs and intervals find no two
+    that meet (corridor and station rules) and no pad overlap; many were held on the ground."""
+    url = database(kind, tmp_path, request)
+    names = {f"operator{k % 4}": False for k in range(MEET_CLIENTS)}
+    tokens = make_tokens(url, names)
+    with Server(url, grid_path, workers=2).start(tmp_path / "server.log") as server:
+        procs = start_clients(
+            server,
+            [tokens[f"operator{k % 4}"] for k in range(MEET_CLIENTS)],
+            tmp_path,
+            MEET_PER_CLIENT,
+            "--mix",
+            "meet",
+            "--spread-s",
+            "600",
+        )
+        entries = finish(procs)
+    assert len(entries) == MEET_CLIENTS * MEET_PER_CLIENT
+    failed = [e for e in entries if e["status"] not in (200, 201)]
+    assert not failed, failed[:3]
+    stored = check_store(url)
+    assert len(stored) == MEET_CLIENTS * MEET_PER_CLIENT
+    assert airspace_conflicts(url, 5.0) == 0
+    assert interval_conflicts(url) == 0
+    release = {e["key"]: e["body"]["release_s"] for e in entries}
+    delayed = 0
+    for b in stored:
+        flights = [leg for leg in b["plan"]["legs"] if leg["kind"] == "flight"]
+        delayed += flights[0]["depart_s"] > release[b["key"]] + 1e-6
+    assert delayed > len(stored) / 4, delayed
 
 
 @pytest.mark.parametrize("kind", ["sqlite", "postgresql"])
