@@ -8,7 +8,10 @@ embedded network is booked, and on PostgreSQL pgbench runs one booking's transac
 the same run: the ratio is the share of what the database allows that the service reaches.
 The server's CPU per booking is the CPU time of its processes over the run (``/proc``) divided
 by the bookings. Bounded: a fixed number of bookings per run, a time limit per client, a fixed
-pgbench duration. The in-process line plans and commits a stream in one process against an
+pgbench duration. Each database is served twice, with airspace reservations on (bookings
+planned around the booked flights, their legs and intervals written) and off
+(``--no-airspace``, pads only), so the two rows of a client count compare the cost of the
+airspace in the same run. The in-process line plans and commits a stream in one process against an
 in-memory calendar (:func:`skyroute.simulation.simulator.commit`), with the same planner.
 """
 
@@ -107,11 +110,12 @@ def _token(db_url: str) -> str:
     return token
 
 
-def _serve(db_url: str, log: Path) -> tuple[subprocess.Popen[bytes], str]:
+def _serve(db_url: str, log: Path, airspace: bool = True) -> tuple[subprocess.Popen[bytes], str]:
     port = _free_port()
     cmd = [sys.executable, "-m", "skyroute.cli", "serve", "--db", db_url, "--port", str(port)]
     cmd += ["--workers", "2", "--network", NETWORK, "--distance-scale", str(SCALE)]
     cmd += ["--drone", DRONE, "--log-level", "warning"]
+    cmd += ["--airspace" if airspace else "--no-airspace"]
     with open(log, "ab") as f:
         proc = subprocess.Popen(cmd, stdout=f, stderr=subprocess.STDOUT, start_new_session=True)
     url = f"http://127.0.0.1:{port}"
@@ -253,8 +257,9 @@ def _cpu_s(pid: int) -> float:
     return total
 
 
-def run(quick: bool = False) -> str:
-    """The service table against pgbench (see the module docstring)."""
+def run(quick: bool = False, airspace: tuple[bool, ...] = (True, False)) -> str:
+    """The service table against pgbench (see the module docstring), each database served
+    with airspace reservations on and off (``airspace``), pgbench run once per client count."""
     per_run = 60 if quick else 200
     bench_s = 5 if quick else 10
     base_rate, base_ms = _in_process(_stream(per_run, seed=11))
@@ -264,10 +269,11 @@ def run(quick: bool = False) -> str:
         dbs = _databases(tmp)
         cleanup = dbs.pop()[1]
         try:
-            for kind, fresh in dbs:
+            pgbench: dict[tuple[str, int], tuple[float, float, float]] = {}
+            for kind, fresh, air in [(k, f, a) for k, f in dbs for a in airspace]:
                 url = fresh()
                 token = _token(url)
-                proc, base = _serve(url, tmp / "server.log")
+                proc, base = _serve(url, tmp / "server.log", air)
                 try:
                     _load(base, token, _stream(6, seed=99), 2, prefix="warm")
                     for k, clients in enumerate((1, 4, 16)):
@@ -277,15 +283,18 @@ def run(quick: bool = False) -> str:
                         cpu = _cpu_s(proc.pid) - cpu0
                         lat = [x * 1000.0 for x in out["latency"]]
                         rate = len(lat) / out["wall"]
-                        tps, p50, p99 = (
-                            _pgbench(fresh(), clients, bench_s, tmp)
-                            if kind == "postgresql"
-                            else (float("nan"),) * 3
-                        )
+                        if (kind, clients) not in pgbench:
+                            pgbench[(kind, clients)] = (
+                                _pgbench(fresh(), clients, bench_s, tmp)
+                                if kind == "postgresql"
+                                else (float("nan"),) * 3
+                            )
+                        tps, p50, p99 = pgbench[(kind, clients)]
                         med = {n: float(np.median(v)) for n, v in out["parts"].items()}
                         rows.append(
                             [
                                 kind,
+                                "on" if air else "off",
                                 clients,
                                 f"{len(lat)}/{per_run}",
                                 rate,
@@ -308,6 +317,7 @@ def run(quick: bool = False) -> str:
             cleanup()
     header = [
         "database",
+        "airspace",
         "clients",
         "booked",
         "bookings/s",

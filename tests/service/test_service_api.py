@@ -69,6 +69,7 @@ def test_health_needs_no_token_and_names_the_database(running: Running) -> None:
         ("POST", "/v1/bookings"),
         ("POST", "/v1/plans"),
         ("GET", "/v1/reservations"),
+        ("GET", "/v1/airspace"),
         ("GET", "/v1/operators"),
     ],
 )
@@ -355,3 +356,39 @@ def test_undeliverable_gets_422_with_the_planner_s_reason(running: Running) -> N
         assert data["plan"]["status"] == "unsuccessful"
         ids = {b["plan"]["destination"] for b in c.get("/v1/bookings").json()}
     assert "ISLAND" not in ids
+
+
+def test_airspace_lists_the_booked_legs_and_cancelling_frees_them(running: Running) -> None:
+    """``GET /v1/airspace``: a booking's flights as its plan has them, booking id only to
+    its operator (and admins), none once it is cancelled."""
+    release = window(40)
+    span = {"from_s": release, "to_s": release + 86_400}
+    with client(running) as c:
+        booked = c.post("/v1/bookings", json=body(release))
+        assert booked.status_code == 201, booked.text
+        mine = c.get("/v1/airspace", params=span).json()
+        before = c.get("/v1/airspace", params={"from_s": release - 3600, "to_s": release})
+        flights = [leg for leg in booked.json()["plan"]["legs"] if leg["kind"] == "flight"]
+        assert len(flights) >= 2
+        want = [
+            {
+                "origin": f["from"],
+                "target": f["to"],
+                "depart_s": f["depart_s"],
+                "arrive_s": f["arrive_s"],
+                "mine": True,
+                "booking_id": booked.json()["id"],
+            }
+            for f in flights
+        ]
+        assert mine == want
+        assert before.json() == []
+        with client(running, "beta") as other:
+            theirs = other.get("/v1/airspace", params=span).json()
+        assert theirs == [{**leg, "mine": False, "booking_id": None} for leg in want]
+        with client(running, "admin") as admin:
+            seen = admin.get("/v1/airspace", params=span).json()
+        assert seen == [{**leg, "mine": False} for leg in want]
+        assert c.delete(f"/v1/bookings/{booked.json()['id']}").status_code == 200
+        assert c.get("/v1/airspace", params=span).json() == []
+        assert c.get("/v1/airspace", params={"from_s": "soon"}).status_code == 422
