@@ -73,6 +73,7 @@ def test_token_revoke_by_token_and_by_operator(tmp_path: Path) -> None:
             "wind:",
         ),
         (["serve", "--db", "sqlite:///{tmp}/s.db", "--distance-scale", "-1"], "--distance-scale"),
+        (["serve", "--db", "sqlite:///{tmp}/s.db", "--headway-s", "0"], "--headway-s"),
     ],
 )
 def test_bad_options_print_one_line_and_exit_2(
