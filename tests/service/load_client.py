@@ -3,8 +3,9 @@
 Run as ``python load_client.py URL TOKEN --client K --count N --out FILE``. Every booking has
 its own Idempotency-Key; a 503 or a broken connection is retried with the same key (bounded);
 about one booking in four is sent again after it succeeded, to check that the replay returns
-the same booking. Bounded in count; no time limit of its own (a loaded machine only makes it
-slower; the calling test's limit, pytest-timeout, ends a run that hangs).
+the same booking. ``--mix meet`` books neighbour deliveries that meet head-on or cross.
+Bounded in count; no time limit of its own (a loaded machine only makes it slower; the
+calling test's limit, pytest-timeout, ends a run that hangs).
 """
 
 from __future__ import annotations
@@ -25,11 +26,23 @@ FAR = [
     if abs(int(a[1]) - int(b[1])) == 2 or abs(int(a[2]) - int(b[2])) == 2
 ]
 """Pairs two grid cells apart: at the test scale most of them must stop to recharge."""
+MEET = [
+    pair
+    for a, b, c, d in [
+        ("S00", "S10", "S10", "S00"),  # head-on on one corridor
+        ("S01", "S11", "S11", "S01"),
+        ("S00", "S11", "S10", "S01"),  # two diagonals crossing mid-square
+        ("S01", "S12", "S11", "S02"),
+        ("S10", "S21", "S20", "S11"),
+    ]
+    for pair in ((a, b), (c, d))
+]
+"""Neighbour deliveries that meet head-on or cross when released together (``--mix meet``)."""
 
 
-def order(rng: random.Random, t0: float, spread_s: float) -> dict[str, Any]:
-    """A random delivery across the grid released within ``spread_s`` of ``t0``."""
-    source, destination = rng.choice(FAR)
+def order(rng: random.Random, t0: float, spread_s: float, pairs: list[Any]) -> dict[str, Any]:
+    """A random delivery of ``pairs`` released within ``spread_s`` of ``t0``."""
+    source, destination = rng.choice(pairs)
     return {
         "source": source,
         "destination": destination,
@@ -48,6 +61,7 @@ def main() -> None:
     ap.add_argument("--t0", type=float, default=1_900_000_000.0)
     ap.add_argument("--spread-s", type=float, default=3 * 3600.0)
     ap.add_argument("--retries", type=int, default=30)
+    ap.add_argument("--mix", choices=["far", "meet"], default="far")
     args = ap.parse_args()
     rng = random.Random(args.client)
     headers = {"Authorization": f"Bearer {args.token}"}
@@ -55,7 +69,7 @@ def main() -> None:
     with httpx.Client(base_url=args.url, headers=headers, timeout=None) as client:
         for i in range(args.count):
             key = f"client{args.client}-{i}"
-            body = order(rng, args.t0, args.spread_s)
+            body = order(rng, args.t0, args.spread_s, FAR if args.mix == "far" else MEET)
             entry: dict[str, Any] = {"key": key, "body": body, "status": None, "id": None}
             statuses = []
             for _ in range(args.retries):

@@ -32,13 +32,10 @@ from skyroute.model.wind import ConstantWind
 from skyroute.planners import planner_names, warm_up
 from skyroute.simulation.checks import KOutcome, WindCheck, cmu_table_path, run_checks
 from skyroute.simulation.conflicts import DEFAULT_HEADWAY_S
-from skyroute.simulation.jobs import JobProgress, Simulation, run_simulations
+from skyroute.simulation.jobs import JobProgress, run_simulations
 from skyroute.simulation.regime import recharging_scale
+from skyroute.simulation.run_inputs import run_inputs, simulation_of
 from skyroute.simulation.sensitivity import ScaleOutcome, scale_outcome
-from skyroute.simulation.simulator import Background
-from skyroute.simulation.workload import generate_requests
-
-SWEEP_DIRECTIONS_DEG = (0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0)
 
 CSV_COLUMNS = (
     "request",
@@ -478,9 +475,9 @@ def run_experiment(
         )
         for scale in config.sensitivity_scales
     ]
-    inputs = [_inputs(c) for c in configs]
+    inputs = [run_inputs(c) for c in configs]
     sims = [
-        _simulation(c, x, k >= regimes)
+        simulation_of(c, x, k >= regimes)
         for k, (c, x) in enumerate(zip(configs, inputs, strict=True))
     ]
     if config.deconflict:  # the same requests without deconfliction, for the comparison
@@ -510,32 +507,11 @@ def run_experiment(
     return main
 
 
-Inputs = tuple[Network, DroneSpec, list[Request], dict[str, ConstantWind], int]
-"""A run's network, drone, request stream, wind per request and background seed."""
-
-
-def _simulation(config: ExperimentConfig, inputs: Inputs, sensitivity: bool) -> Simulation:
-    """The run of ``config`` as the jobs module's :class:`Simulation`."""
-    network, drone, requests, winds, bg_seed = inputs
-    return Simulation(
-        f"x{config.distance_scale:g}",
-        sensitivity,
-        network,
-        drone,
-        requests,
-        winds,
-        Background(config.background_utilisation, bg_seed),
-        tuple(config.planners),
-        {"exhaustive": {"k": config.exhaustive_k, "literal": config.exhaustive_literal}},
-        config.conflict_headway_s if config.deconflict else None,
-    )
-
-
 def _run_one(config: ExperimentConfig, workers: int) -> ExperimentResult:
     """One run of ``config`` (its planners spread over ``workers``), for the checks."""
-    inputs = _inputs(config)
+    inputs = run_inputs(config)
     t0 = time.perf_counter()
-    (plans,) = run_simulations([_simulation(config, inputs, False)], workers)
+    (plans,) = run_simulations([simulation_of(config, inputs, False)], workers)
     network, drone, requests, winds, _ = inputs
     return ExperimentResult(
         config,
@@ -547,28 +523,6 @@ def _run_one(config: ExperimentConfig, workers: int) -> ExperimentResult:
         intermediate_nodes(network, requests),
         time.perf_counter() - t0,
     )
-
-
-def _inputs(config: ExperimentConfig) -> Inputs:
-    """A run's network, drone, request stream, wind per request and background seed."""
-    network = config.flown_network()
-    drone = config.drone_spec()
-    # Independent random streams for the requests, the background traffic and the winds.
-    req_seed, bg_seed, wind_seed = (
-        int(s.generate_state(1)[0]) for s in np.random.SeedSequence(config.seed).spawn(3)
-    )
-    requests = generate_requests(
-        network, drone, config.requests, req_seed, requests_per_day=config.requests_per_day
-    )
-    if config.wind_sweep:
-        rng = np.random.default_rng(wind_seed)
-        sweep = [ConstantWind(config.wind_speed_mps, d) for d in SWEEP_DIRECTIONS_DEG]
-        pick = rng.integers(0, len(sweep), size=len(requests))
-        winds = {r.id: sweep[int(pick[i])] for i, r in enumerate(requests)}
-    else:
-        one = ConstantWind(config.wind_speed_mps, config.wind_from_deg)
-        winds = dict.fromkeys((r.id for r in requests), one)
-    return network, drone, requests, winds, bg_seed
 
 
 def results_csv(result: ExperimentResult) -> str:
