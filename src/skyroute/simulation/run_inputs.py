@@ -20,19 +20,32 @@ from skyroute.simulation.workload import generate_requests
 class RunSettings(Protocol):
     """What a run reads of its settings (:class:`~skyroute.simulation.ExperimentConfig`)."""
 
-    seed: int
-    requests: int
-    requests_per_day: float
-    wind_sweep: bool
-    wind_speed_mps: float
-    wind_from_deg: float
-    distance_scale: float
-    background_utilisation: float
-    planners: Sequence[str]
-    exhaustive_k: int
-    exhaustive_literal: bool
-    conflict_headway_s: float
-    deconflict: bool
+    @property
+    def seed(self) -> int: ...
+    @property
+    def requests(self) -> int: ...
+    @property
+    def requests_per_day(self) -> float: ...
+    @property
+    def wind_sweep(self) -> bool: ...
+    @property
+    def wind_speed_mps(self) -> float: ...
+    @property
+    def wind_from_deg(self) -> float: ...
+    @property
+    def distance_scale(self) -> float: ...
+    @property
+    def background_utilisation(self) -> float: ...
+    @property
+    def planners(self) -> Sequence[str]: ...
+    @property
+    def exhaustive_k(self) -> int: ...
+    @property
+    def exhaustive_literal(self) -> bool: ...
+    @property
+    def conflict_headway_s(self) -> float: ...
+    @property
+    def deconflict(self) -> bool: ...
 
     def flown_network(self) -> Network:
         """The network at the run's scale."""
