@@ -10,6 +10,7 @@ import math
 import re
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -256,6 +257,37 @@ def test_constructed_pair_is_a_conflict_in_bluesky_and_in_skyroute(net, workdir)
     (los,) = check.losses
     assert los.min_distance_m == pytest.approx(15.0 * follower_gap, abs=3.0)
     assert error_stats(check.legs)["max_abs"] < 0.02
+
+
+def _fleet_losses(net, workdir, plans):
+    checks = crosscheck([p.to_dict() for p in plans], net, ConstantWind(), workdir=workdir)
+    return {
+        c.planner: sorted(tuple(sorted((x.request_a, x.request_b))) for x in c.losses)
+        for c in checks
+    }
+
+
+@needs_bluesky
+def test_plans_of_different_planners_are_separate_fleets(net, workdir):
+    """Two planners' plans for one request fly on top of each other: no loss between them.
+
+    ``plan --json`` writes one plan per planner for the same request; they are alternatives.
+    Planner ``a`` also has a follower 2 s (30 m) behind its own plan: that loss must remain.
+    """
+    a = [_direct(net, "r", "S01", "S05", 0.0), _direct(net, "follow", "S01", "S05", 2.0)]
+    b = [_direct(net, "r", "S01", "S05", 0.0)]
+    plans = [replace(p, planner=name) for name, ps in (("a", a), ("b", b)) for p in ps]
+    assert _fleet_losses(net, workdir, plans) == {"a": [("follow", "r")], "b": []}
+
+
+@needs_bluesky
+def test_plan_json_of_every_planner_has_no_loss_of_separation(net, workdir):
+    """The default ``plan --json`` output (every planner, one request) is many fleets of one."""
+    wind = ConstantWind(5.0, 180.0)
+    plans = _plans(net, wind, [("S01", "S20", 0.0, 0.5)], ["los", "dijkstra", "optimal"])
+    checks = crosscheck(plans, net, wind, workdir=workdir)
+    assert [c.planner for c in checks] == ["los", "dijkstra", "optimal"]
+    assert [len(c.losses) for c in checks] == [0, 0, 0]
 
 
 def test_cli_export_errors_leave_no_file(tmp_path, net):
@@ -556,8 +588,8 @@ def _under_a_zone(cruise_altitude_m=None):
     """Two rooftops 10 m and 12 m high, 600 m apart, under a zone closed from 40 to 100 m."""
     import shapely
 
-    from skyroute.model.vertical_limits import VerticalLimits
     from skyroute.model.network import Network
+    from skyroute.model.vertical_limits import VerticalLimits
 
     lat0, lon0 = -33.87, 151.2
     dlon = 1.0 / (111_320.0 * math.cos(math.radians(lat0)))

@@ -77,7 +77,9 @@ def crosscheck_bluesky(
     """Fly PLAN.json (from 'skyroute plan --json') or an experiment folder in headless BlueSky.
 
     Prints each leg's skyroute and BlueSky arrival times and the relative error of its
-    duration, the error distribution per planner, and BlueSky's losses of separation.
+    duration, the error distribution per planner, and BlueSky's losses of separation per
+    planner: each planner's plans are one fleet, different planners' plans are alternatives
+    and never count against each other.
     """
     from skyroute.io.files import atomic_write_text
     from skyroute.simulation.crosscheck import crosscheck as run_check
@@ -106,8 +108,9 @@ def crosscheck_bluesky(
     legs_wanted = (not is_dir) if show_legs is None else show_legs
     report: list[dict[str, Any]] = []
     for check in checks:
+        flown = sum(1 for a in check.scenario.aircraft if a.planner == check.planner)
         click.echo(
-            f"{check.planner}: {check.deliveries} deliveries, {len(check.scenario.aircraft)} "
+            f"{check.planner}: {check.deliveries} deliveries, {flown} "
             f"aircraft, type {check.scenario.aircraft_type}, BlueSky "
             f"{check.log.get('bluesky_version')} dt {check.log.get('dt_s')} s, "
             f"{check.log.get('wall_s', math.nan):.1f} s wall"

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from skyroute.errors import SkyrouteError, ValidationError
-from skyroute.io.bluesky import ExportSettings, Scenario, build_scenario
+from skyroute.io.bluesky import Airborne, ExportSettings, Scenario, build_scenario
 from skyroute.model.network import Network
 from skyroute.model.wind import Wind
 
@@ -223,6 +223,17 @@ def run_bluesky(
     return log
 
 
+def same_fleet_pair(a: Airborne, b: Airborne) -> bool:
+    """True if ``a`` and ``b`` fly two different plans of one planner's fleet.
+
+    Plans of different planners are alternatives for the same requests, not one fleet
+    (``skyroute plan --json`` writes one plan per planner for one request): their aircraft
+    never share the sky, so a meeting between them is no loss of separation. The runs of one
+    plan (one aircraft per take-off) are one drone and never meet themselves.
+    """
+    return a.planner == b.planner and a.request != b.request
+
+
 def compare(
     scenario: Scenario, log: Mapping[str, Any]
 ) -> tuple[list[LegCheck], list[LossOfSeparation]]:
@@ -255,15 +266,7 @@ def compare(
     losses = []
     for ev in log["los"]:
         ac_a, ac_b = owner.get(ev["a"]), owner.get(ev["b"])
-        if (
-            ac_a is None
-            or ac_b is None
-            or (ac_a.planner, ac_a.request)
-            == (
-                ac_b.planner,
-                ac_b.request,
-            )
-        ):
+        if ac_a is None or ac_b is None or not same_fleet_pair(ac_a, ac_b):
             continue
         losses.append(
             LossOfSeparation(
@@ -290,9 +293,11 @@ def crosscheck(
 ) -> list[PlannerCheck]:
     """Fly every planner's delivered ``plans`` (``Plan.to_dict`` shape) in BlueSky and compare.
 
-    All fleets fly in one scenario (one BlueSky process): with conflict resolution off,
-    BlueSky's aircraft do not react to each other, so this is the same as one run per fleet;
-    losses of separation are kept only between aircraft of the same planner.
+    Each planner's plans are one fleet; different planners' plans are alternatives for the
+    same requests. All fleets fly in one scenario (one BlueSky process): with conflict
+    resolution off, BlueSky's aircraft do not react to each other, so this is the same as one
+    run per fleet; losses of separation are counted only between two plans of the same
+    planner (:func:`same_fleet_pair`), per planner.
     """
     delivered = [p for p in plans if p.get("status") == "delivered"]
     if not delivered:
