@@ -137,7 +137,7 @@ class PlannerCheck:
     legs
         Every leg, planned and flown.
     losses
-        Losses of separation between different plans' aircraft.
+        Losses of separation between two different plans of this planner (its fleet).
     deliveries
         Delivered plans flown.
     log
@@ -237,7 +237,7 @@ def same_fleet_pair(a: Airborne, b: Airborne) -> bool:
 def compare(
     scenario: Scenario, log: Mapping[str, Any]
 ) -> tuple[list[LegCheck], list[LossOfSeparation]]:
-    """Planned vs flown legs, and losses of separation between different plans of one planner."""
+    """Planned vs flown legs, and losses of separation within each planner's fleet."""
     legs: list[LegCheck] = []
     flown = log["aircraft"]
     for a in scenario.aircraft:
