@@ -254,15 +254,6 @@ def interval_conflicts(db_url: str) -> int:
     )
 
 
-def lock_waiters(db_url: str) -> int:
-    """Sessions of this PostgreSQL database now waiting for a lock another one holds."""
-    return count(
-        db_url,
-        "SELECT count(*) FROM pg_locks l JOIN pg_stat_activity a ON a.pid = l.pid "
-        "WHERE NOT l.granted AND a.datname = current_database()",
-    )
-
-
 def airspace_conflicts(db_url: str, headway_s: float, tol_s: float = 1e-6) -> int:
     """Pairs of live booked legs of different bookings that meet by the model's rules on a
     corridor or at a station (SQL self-joins over ``airspace_legs``, not over the intervals

@@ -24,7 +24,7 @@ from skyroute.service.db import make_engine, write_session
 from skyroute.service.migrate import current_revision, head_revision, upgrade
 from skyroute.service.tables import PadReservation
 
-from .support import GRID_SCALE, lock_waiters, overlap_count
+from .support import GRID_SCALE, overlap_count
 
 pytestmark = pytest.mark.xdist_group("service-store")
 
@@ -210,7 +210,12 @@ def _one_operator(url: str, grid_path: Path, attempts: int = 8) -> tuple[Any, An
 @pytest.mark.parametrize("kind", ["sqlite", "postgresql"])
 @pytest.mark.parametrize("attempts", [1, 2])
 def test_a_conflict_is_replanned_or_refused(
-    kind: str, attempts: int, tmp_path: Path, request: pytest.FixtureRequest, grid_path: Path
+    kind: str,
+    attempts: int,
+    tmp_path: Path,
+    request: pytest.FixtureRequest,
+    grid_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     """A concurrent transaction takes the pad this booking planned on while it plans.
 
@@ -227,7 +232,15 @@ def test_a_conflict_is_replanned_or_refused(
     order = Order(Request("x", "S00", "S22", T0, 0.5))
     alone = state.plan(order, MemoryPadCalendar.for_network(state.network.pads))
     stop = alone.stops[0]
-    taken, done = threading.Event(), threading.Event()
+    taken, planned = threading.Event(), threading.Event()
+    plan = type(state).plan
+
+    def plan_and_tell(self: Any, *args: Any, **kwargs: Any) -> Any:
+        out = plan(self, *args, **kwargs)
+        planned.set()  # the booking's snapshot was read, without the rival's row
+        return out
+
+    monkeypatch.setattr(type(state), "plan", plan_and_tell)
 
     def rival() -> None:
         with write_session(sessions) as session:
@@ -242,9 +255,9 @@ def test_a_conflict_is_replanned_or_refused(
             )
             session.flush()
             taken.set()
-            # Commit only once the booking waits for this row's lock (it planned without it).
-            while not done.is_set() and lock_waiters(url) == 0:
-                time.sleep(0.05)
+            # Commit only once the booking has planned without this row: its write then
+            # waits for this transaction or meets the committed row, and the guard refuses it.
+            planned.wait()
 
     thread = threading.Thread(target=rival)
     thread.start()
@@ -259,7 +272,7 @@ def test_a_conflict_is_replanned_or_refused(
             held = [(r.station, r.pad, r.start_s) for r in result.booking.reservations]
             assert (stop.station, stop.pad, stop.charge_start_s) not in held
     finally:
-        done.set()
+        planned.set()
         thread.join()
     engine.dispose()
     assert overlap_count(url) == 0
