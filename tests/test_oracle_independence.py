@@ -20,7 +20,18 @@ import pytest
 
 TESTS = Path(__file__).parent
 CHECKED = [*sorted((TESTS / "oracle").glob("*.py")), TESTS / "plan_check.py"]
-ALLOWED: dict[str, set[str]] = {"plan_check.py": {"skyroute.model.plan"}}
+ALLOWED: dict[str, set[str]] = {
+    "plan_check.py": {"skyroute.model.plan"},
+    # The airspace brute force checks the search around booked flights, not the physics: it
+    # takes each segment's time and energy from the context it is given (Context.segment),
+    # the network's stations and segments, and the wind and charging kinds it supports.
+    "airspace_bruteforce.py": {
+        "skyroute.model.charging",
+        "skyroute.model.evaluate",
+        "skyroute.model.network",
+        "skyroute.model.wind",
+    },
+}
 
 
 def skyroute_imports(path: Path) -> set[str]:
