@@ -94,3 +94,20 @@ def test_workers_option_reaches_the_run(tmp_path, capsys, monkeypatch) -> None:
         "workers"] == 1
     assert _captured(capsys, monkeypatch, "--workers", "3", "--out", str(tmp_path / "b"))[
         "workers"] == 3
+
+
+def test_sensitivity_outcomes_agree_to_the_last_bits_only() -> None:
+    base = {"columns": ["request", "planner"], "rows": [["q1", "los"]],
+            "sensitivity": [{"scale": 30.0, "requests": 25, "time_h": {"los": 2.4571484044312224},
+                             "energy_pct": {"los": float("nan")}}]}
+
+    def with_time(t: float) -> dict:
+        s = {**base["sensitivity"][0], "time_h": {"los": t}}
+        return {**base, "sensitivity": [s]}
+
+    # a reordered NumPy sum on another CPU: two ulps apart
+    assert differences(base, with_time(2.4571484044312215)) == []
+    # a real change, a millionth of a second per delivery more
+    assert differences(base, with_time(2.4571484044312224 + 1e-9))
+    assert differences(base, {**base, "sensitivity": [{**base["sensitivity"][0], "requests": 24}]})
+    assert differences(base, {**base, "rows": [["q1", "optimal"]]})

@@ -3,7 +3,10 @@
 A snapshot holds every cell of ``results.csv`` except the planners' compute times, as
 written (the CSV's six-decimal text), and every field of every scale-sensitivity outcome as
 JSON (floats in their shortest exact form). Two runs of the same settings agree when their
-snapshots are equal; :func:`differences` names where they do not. The benchmark of the main
+rows are equal and their sensitivity outcomes equal to within ``SENSITIVITY_REL_TOL`` (the
+outcomes are means taken by NumPy, whose summation order depends on the CPU's vector
+instructions: the same plans give means that differ in the last bit or two on another
+machine); :func:`differences` names where they do not. The benchmark of the main
 job and the test of its parallel execution compare against snapshots written by earlier
 versions (``bench/bench_experiment.py``, ``tests/data/``).
 """
@@ -15,6 +18,7 @@ import dataclasses
 import gzip
 import io
 import json
+import math
 import os
 import tempfile
 from collections.abc import Sequence
@@ -25,6 +29,10 @@ from skyroute.simulation.experiment import ExperimentResult, results_csv
 
 TIMING_COLUMNS = ("compute_ms",)
 """Columns of ``results.csv`` that measure the machine, not the plans (left out)."""
+
+SENSITIVITY_REL_TOL = 1e-12
+"""Relative tolerance on the floats of the sensitivity outcomes (means over requests): far
+below the six decimals ``results.csv`` keeps, far above the ~1e-16 of a reordered sum."""
 
 
 def snapshot(result: ExperimentResult) -> dict[str, Any]:
@@ -60,9 +68,21 @@ def differences(expected: dict[str, Any], got: dict[str, Any], limit: int = 5) -
     if expected.get("recharging_rows") != got.get("recharging_rows") and len(out) < limit:
         out.append("the recharging regime's rows differ")
     sa, sb = _canonical(expected["sensitivity"]), _canonical(got["sensitivity"])
-    if sa != sb and len(out) < limit:
+    if not _close(expected["sensitivity"], got["sensitivity"]) and len(out) < limit:
         out.append(f"sensitivity outcomes differ:\n  expected {sa}\n  got      {sb}")
     return out
+
+
+def _close(a: Any, b: Any) -> bool:
+    """Equal, but floats only to within :data:`SENSITIVITY_REL_TOL` (NaN equals NaN)."""
+    if isinstance(a, float) and isinstance(b, float):
+        both_nan = math.isnan(a) and math.isnan(b)
+        return both_nan or math.isclose(a, b, rel_tol=SENSITIVITY_REL_TOL, abs_tol=0.0)
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_close(a[k], b[k]) for k in a)
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_close(x, y) for x, y in zip(a, b, strict=True))
+    return bool(type(a) is type(b) and a == b)
 
 
 def _canonical(value: Sequence[Any]) -> str:
