@@ -218,6 +218,42 @@ def planner_tuning(name: str, charging: str, top_k: int) -> dict[str, Any]:
     return {}
 
 
+def levels_options(f: Any, defaults: bool = True) -> Any:
+    """``--levels N`` and ``--level-spacing-m M`` (:mod:`skyroute.model.levels`).
+
+    With ``defaults`` False both default to None (a preset decides).
+    """
+    from skyroute.model.levels import DEFAULT_LEVEL_SPACING_M, MAX_LEVEL_SPACING_M, MAX_LEVELS
+
+    f = click.option(
+        "--level-spacing-m",
+        type=Finite(0.0, MAX_LEVEL_SPACING_M, low_open=True),
+        default=DEFAULT_LEVEL_SPACING_M if defaults else None,
+        show_default=defaults,
+        help=f"With --levels: vertical distance between adjacent levels [m] "
+        f"[{DEFAULT_LEVEL_SPACING_M:g}].",
+    )(f)
+    return click.option(
+        "--levels",
+        type=click.IntRange(1, MAX_LEVELS),
+        default=None,
+        metavar="N",
+        help=f"Fly each segment at the cruise level of its heading sector, N sectors of 360/N "
+        f"deg (1 to {MAX_LEVELS}; 2 is the semicircular rule): level k at the network's cruise "
+        "altitude (else the highest rooftop + 30 m) + k x --level-spacing-m; the climb is "
+        "priced as energy. Default: no levels.",
+    )(f)
+
+
+def apply_levels(network: Network, levels: int | None, spacing_m: float) -> Network:
+    """``network`` with ``levels`` flight levels (None: unchanged)."""
+    from skyroute.model.levels import FlightLevels, with_levels
+
+    if levels is None:
+        return network
+    return with_levels(network, FlightLevels(levels, spacing_m))
+
+
 def drone_options(f: Any) -> Any:
     """``--drone``, ``--energy-model`` and ``--distance-scale``."""
     f = click.option(

@@ -7,7 +7,13 @@ from typing import Any
 
 import click
 
-from skyroute.cli._options import ENERGY_MODEL_FILE, NETWORK_FILE, file_options, planning_bar
+from skyroute.cli._options import (
+    ENERGY_MODEL_FILE,
+    NETWORK_FILE,
+    file_options,
+    levels_options,
+    planning_bar,
+)
 from skyroute.cli._types import SEED, Finite
 from skyroute.io.outputs import check_result_dir
 from skyroute.model.bounds import (
@@ -54,6 +60,11 @@ def _scales(text: str | None, option: str = "--sensitivity-scales") -> tuple[flo
                 param_hint=f"'{option}'",
             ) from None
     return tuple(out)
+
+
+def _preset_levels_options(f: Any) -> Any:
+    """``--levels`` and ``--level-spacing-m`` defaulting to the preset's (no levels)."""
+    return levels_options(f, defaults=False)
 
 
 @click.command("experiment")
@@ -158,6 +169,7 @@ def _scales(text: str | None, option: str = "--sensitivity-scales") -> tuple[flo
     help="Keep every fleet's booked flights --headway-s apart in the air, and compare with "
     "the same requests without [deconflict preset: on; others: off].",
 )
+@_preset_levels_options
 @click.option(
     "--requests-per-day",
     type=Finite(0.0, 1e7, low_open=True),
@@ -233,6 +245,8 @@ def experiment_cmd(
     background: float | None,
     headway_s: float | None,
     deconflict: bool | None,
+    levels: int | None,
+    level_spacing_m: float | None,
     requests_per_day: float | None,
     sensitivity_scales: str | None,
     sensitivity_requests: int | None,
@@ -279,6 +293,8 @@ def experiment_cmd(
         "requests_per_day": requests_per_day,
         "conflict_headway_s": headway_s,
         "deconflict": deconflict,
+        "levels": levels,
+        "level_spacing_m": level_spacing_m,
         "sensitivity_scales": _scales(sensitivity_scales),
         "sensitivity_requests": sensitivity_requests,
         "network": network_path,

@@ -16,7 +16,9 @@ import click
 from skyroute.cli._options import (
     IMAGE_SUFFIXES,
     _load,
+    apply_levels,
     drone_options,
+    levels_options,
     make_drone,
     network_option,
     output_file,
@@ -113,6 +115,7 @@ def _fmt_time(seconds: float) -> str:
 )
 @wind_options
 @wind_file_option
+@levels_options
 @click.option(
     "--planner", "planner_name", default="all", show_default=True, help="Planner name, or 'all'."
 )
@@ -154,6 +157,8 @@ def plan_cmd(
     wind_speed: float | None,
     wind_from: float | None,
     wind_file: str | None,
+    levels: int | None,
+    level_spacing_m: float,
     planner_name: str,
     charging: str,
     top_k: int,
@@ -191,7 +196,7 @@ def plan_cmd(
     outline_data = read_outlines(outlines) if outlines is not None else None
     if planner_name != "all":
         get_planner(planner_name)  # an unknown name fails before any work
-    net = _load(network_path, distance_scale)
+    net = apply_levels(_load(network_path, distance_scale), levels, level_spacing_m)
     spec = make_drone(drone, energy_model)
     wind = resolve_wind(wind_speed, wind_from, wind_file, release_s)
     request = Request("cli", source, destination, release_s, payload_kg)
@@ -224,6 +229,7 @@ def plan_cmd(
         wind_file=wind_file,
         drone=spec.name,
         energy_model=energy_model,
+        levels=None if net.levels is None else net.levels.levels.as_dict(),
     )
     dicts = [{**plan_dict(p), "context": context} for p in plans]
     if map_path:

@@ -12,6 +12,7 @@ from skyroute.cli._options import (
     WIND_FILE,
     drone_options,
     file_options,
+    levels_options,
     wind_options,
 )
 from skyroute.cli._types import SEED, Finite
@@ -131,6 +132,7 @@ def require_service() -> None:
     show_default=True,
     help="Plan bookings around the booked flights and reserve their airspace.",
 )
+@levels_options
 @click.option(
     "--log-level",
     type=click.Choice(["critical", "error", "warning", "info", "debug"]),
@@ -161,6 +163,8 @@ def serve(
     lead_time: float,
     headway_s: float,
     airspace: bool,
+    levels: int | None,
+    level_spacing_m: float,
     log_level: str,
 ) -> None:
     """Serve the booking API (OpenAPI at /openapi.json, docs at /docs).
@@ -197,6 +201,8 @@ def serve(
         lead_time_s=lead_time,
         headway_s=headway_s,
         airspace=airspace,
+        levels=levels,
+        level_spacing_m=level_spacing_m,
     )
     if outlines is not None:
         from skyroute.cli.plan import read_outlines

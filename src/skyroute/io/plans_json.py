@@ -67,8 +67,10 @@ def plan_context(
     wind_file: str | Path | None,
     drone: str,
     energy_model: str | Path | None,
+    levels: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """What a plan was planned on (module docstring)."""
+    """What a plan was planned on (module docstring); ``levels`` (the flight levels'
+    ``{"count", "spacing_m"}``, :mod:`skyroute.model.levels`) is recorded when given."""
     source, digest = network_source(network_path)
     wind: dict[str, Any] = (
         {"file": str(Path(wind_file).resolve()), "sha256": file_sha256(wind_file)}
@@ -85,7 +87,7 @@ def plan_context(
             if energy_model is None
             else {"file": str(Path(energy_model).resolve()), "sha256": file_sha256(energy_model)}
         ),
-    }
+    } | ({} if levels is None else {"levels": dict(levels)})
 
 
 def read_context(plans: Sequence[Mapping[str, Any]], label: str) -> dict[str, Any] | None:

@@ -13,6 +13,10 @@ headway ``h``, two legs of different plans conflict when
   than ``h`` apart (each leg occupies ``[entry, exit + h)``);
 * they pass one station or one crossing less than ``h`` apart.
 
+With flight levels (:mod:`skyroute.model.levels`, two or more) each direction of a corridor is
+its own resource (:func:`~skyroute.model.levels.corridor_key`) and a crossing is a point of one
+level; stations are shared by every level.
+
 Each booked item forbids an open interval of departure times for a new leg of duration ``d``
 (:func:`forbidden_departures`); the safe departures are its closed complement
 (:func:`safe_departures`), the free intervals of a safe-interval search (Phillips and
@@ -33,6 +37,7 @@ from typing import Literal, Protocol, runtime_checkable
 
 from skyroute.errors import ValidationError
 from skyroute.model.crossings import Crossings, find_crossings
+from skyroute.model.levels import corridor_key
 from skyroute.model.network import Network
 
 DEFAULT_HEADWAY_S = 5.0
@@ -117,7 +122,8 @@ class AirspaceCalendar(Protocol):
     ) -> Sequence[tuple[float, float, bool, str]]:
         """Booked legs on the corridor of stations ``a < b`` entering in ``[t0_s, t1_s]``.
 
-        Each is ``(entry_s, exit_s, flown a->b, owner)``.
+        Each is ``(entry_s, exit_s, flown from the lower station index, owner)``. With two or
+        more flight levels ``(a, b)`` is one direction's key (:func:`corridor_key`).
         """
         ...
 
@@ -248,7 +254,7 @@ class MemoryAirspaceCalendar:
     def _insert(self, leg: BookedLeg) -> None:
         seg = self.network.segments
         u, v = int(seg.src[leg.segment]), int(seg.dst[leg.segment])
-        key = (min(u, v), max(u, v))
+        key = corridor_key(self.network, leg.segment)
         insort(self._corridor[key], (leg.depart_s, leg.arrive_s, u < v, leg.owner))
         self._longest[key] = max(self._longest.get(key, 0.0), leg.arrive_s - leg.depart_s)
         for point, t in _points_of(self, leg.segment, leg.depart_s, leg.arrive_s):
@@ -301,9 +307,11 @@ def _name(air: AirspaceCalendar, point: int) -> str:
         return f"station {net.ids[point]}"
     a, b = air.crossings.pair[point - net.n_stations]
     seg = net.segments
+    level = air.crossings.level
     return (
         f"crossing {net.ids[seg.src[a]]}-{net.ids[seg.dst[a]]} x "
         f"{net.ids[seg.src[b]]}-{net.ids[seg.dst[b]]}"
+        + ("" if level is None else f" at level {int(level[point - net.n_stations])}")
     )
 
 
@@ -319,7 +327,7 @@ def _spans(
     net, h, d = air.network, air.headway_s, duration_s
     seg = net.segments
     u, v = int(seg.src[k]), int(seg.dst[k])
-    a, b = (u, v) if u < v else (v, u)
+    a, b = corridor_key(net, k)
     forward = u < v
     out: list[Span] = []
     longest = air.longest_pass_s(a, b)

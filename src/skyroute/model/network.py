@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
@@ -23,6 +24,9 @@ from skyroute.errors import StationNotFound, ValidationError
 from skyroute.model.bounds import MAX_PADS_PER_STATION, MIN_STATION_SPACING_M
 from skyroute.model.geo import LocalProjection, heading_rad
 from skyroute.model.vertical_limits import UNLIMITED, VerticalLimits, bands_meet, segment_bands
+
+if TYPE_CHECKING:
+    from skyroute.model.levels import LevelAssignment
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -77,7 +81,10 @@ class Segments:
     heading_rad
         Heading beta = atan2(dy, dx) [rad].
     climb_m
-        Altitude of ``dst`` minus altitude of ``src`` [m].
+        Altitude of ``dst`` minus altitude of ``src`` [m]; on a network with flight levels
+        the total altitude gain of the climb to the segment's level and the descent to
+        ``dst`` (:func:`skyroute.model.levels.with_levels`). The energy model prices its
+        positive part.
     """
 
     indptr: IntArray
@@ -255,6 +262,9 @@ class Network:
     ground_elevation_m
         Height of the ground above mean sea level [m], used to read AMSL zone limits (None:
         unknown, then no zone may use AMSL limits).
+    levels
+        Flight levels per heading sector (:mod:`skyroute.model.levels`), or None: every
+        segment at the rooftop-to-rooftop line or ``cruise_altitude_m``.
     """
 
     name: str
@@ -275,6 +285,7 @@ class Network:
     explicit_segments: bool = False
     cruise_altitude_m: float | None = None
     ground_elevation_m: float | None = None
+    levels: LevelAssignment | None = None
     _index: dict[str, int] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:

@@ -31,6 +31,7 @@ from sqlalchemy.orm import Session
 
 from skyroute.model.airspace import TIME_TOLERANCE_S, MemoryAirspaceCalendar
 from skyroute.model.crossings import Crossings
+from skyroute.model.levels import corridor_key
 from skyroute.model.network import Network
 from skyroute.model.plan import Plan
 from skyroute.service.tables import AirspaceInterval, AirspaceLeg, Booking
@@ -54,7 +55,7 @@ def interval_rows(
     w = window_s(headway_s)
     seg = network.segments
     u, v = int(seg.src[segment]), int(seg.dst[segment])
-    a, b = min(u, v), max(u, v)
+    a, b = corridor_key(network, segment)  # with flight levels: one resource per direction
     rows = [
         {
             "booking_id": booking_id,

@@ -14,6 +14,7 @@ from skyroute.errors import ValidationError
 from skyroute.io.geojson import load_network
 from skyroute.model.airspace import AirspaceCalendar
 from skyroute.model.crossings import Crossings, find_crossings
+from skyroute.model.levels import FlightLevels, with_levels
 from skyroute.model.drones import DroneSpec, load_drone
 from skyroute.model.evaluate import Context
 from skyroute.model.network import Network
@@ -80,6 +81,8 @@ class PlanningState:
         network = load_network(settings.network)
         if settings.distance_scale != 1.0:
             network = network.scaled(settings.distance_scale)
+        if settings.levels is not None:
+            network = with_levels(network, FlightLevels(settings.levels, settings.level_spacing_m))
         drone = load_drone(settings.drone, settings.energy_model)
         wind: Wind = (
             WindSeries.from_csv(settings.wind_file)

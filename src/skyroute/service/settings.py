@@ -17,6 +17,7 @@ from typing import Any
 
 from skyroute.errors import ValidationError
 from skyroute.model.airspace import DEFAULT_HEADWAY_S
+from skyroute.model.levels import DEFAULT_LEVEL_SPACING_M, FlightLevels
 
 ENV_VAR = "SKYROUTE_SERVICE_SETTINGS"
 """Environment variable carrying the settings (JSON) to server workers."""
@@ -77,6 +78,9 @@ class ServiceSettings:
     airspace
         True: bookings are planned around the booked flights and reserve their airspace;
         False: pads only (the service before airspace reservations, for comparison).
+    levels, level_spacing_m
+        Flight levels per heading sector and their spacing [m] (:mod:`skyroute.model.levels`;
+        None: no levels).
     """
 
     db_url: str = DEFAULT_DB_URL
@@ -102,8 +106,12 @@ class ServiceSettings:
     pool_size: int = 5
     headway_s: float = DEFAULT_HEADWAY_S
     airspace: bool = True
+    levels: int | None = None
+    level_spacing_m: float = DEFAULT_LEVEL_SPACING_M
 
     def __post_init__(self) -> None:
+        if self.levels is not None:
+            FlightLevels(self.levels, self.level_spacing_m)  # validates both
         if not self.db_url.startswith(("sqlite:", "postgresql:", "postgresql+", "postgres:")):
             raise ValidationError(
                 f"db: got {self.db_url!r}, expected sqlite:///FILE or postgresql://..."
