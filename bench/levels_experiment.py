@@ -10,7 +10,7 @@ deconfliction on the same request stream, and per planner this prints:
 * the mean energy per delivery and its extra against the first setting listed, on the
   requests both delivered;
 * the close approaches of the deconflicted fleet's planned tracks, 50 m horizontally and 15 m
-  vertically at once (:func:`skyroute.simulation.conflicts.close_approaches`), by where.
+  vertically at once (:func:`skyroute.simulation.approaches.close_approaches`), by where.
 
 Run: ``python bench/levels_experiment.py --requests 400 --planners optimal,dijkstra``.
 """
@@ -25,7 +25,8 @@ from collections import Counter
 
 import numpy as np
 
-from skyroute.simulation.conflicts import close_approaches, fleet_conflicts, summarise_conflicts
+from skyroute.simulation.approaches import close_approaches
+from skyroute.simulation.conflicts import fleet_conflicts, summarise_conflicts
 from skyroute.simulation.deconfliction import deconfliction_rows
 from skyroute.simulation.experiment import preset_config, run_experiment
 

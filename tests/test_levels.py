@@ -35,7 +35,8 @@ from skyroute.model.request import Request
 from skyroute.model.vertical_limits import VerticalLimits
 from skyroute.model.wind import ConstantWind
 from skyroute.planners import get_planner
-from skyroute.simulation.conflicts import close_approaches, fleet_conflicts, segment_conflicts
+from skyroute.simulation.approaches import close_approaches
+from skyroute.simulation.conflicts import fleet_conflicts, segment_conflicts
 from skyroute.simulation.experiment import ExperimentConfig
 from skyroute.simulation.simulator import simulate
 

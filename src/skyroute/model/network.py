@@ -26,7 +26,7 @@ from skyroute.model.geo import LocalProjection, heading_rad
 from skyroute.model.vertical_limits import UNLIMITED, VerticalLimits, bands_meet, segment_bands
 
 if TYPE_CHECKING:
-    from skyroute.model.levels import LevelAssignment
+    from skyroute.model.flight_levels import LevelAssignment
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
