@@ -192,7 +192,8 @@ def test_two_head_on_legs_meet_at_one_level_and_not_at_two() -> None:
     # 60 s (P1: 200 vs 60) and 260 s (P0: 0 vs 260) apart, far more than the headway
     _, air1, back1 = head_on_calendar(1)
     (c,) = leg_conflicts(air1, back1, 60.0, 260.0)
-    assert c.kind == "head-on" and c.owner == "north"
+    assert c.kind == "head-on"
+    assert c.owner == "north"
     _, air2, back2 = head_on_calendar(2)
     assert leg_conflicts(air2, back2, 60.0, 260.0) == []
 
@@ -220,7 +221,8 @@ def test_crossing_points_per_level() -> None:
     assert find_crossings(net).n_points == 1
     two = find_crossings(with_levels(net, FlightLevels(2)))
     # level 0: W->E (90) and S->N (0); level 1: E->W (270) and N->S (180)
-    assert two.n_points == 2 and sorted(two.level.tolist()) == [0, 1]  # type: ignore[union-attr]
+    assert two.n_points == 2
+    assert sorted(two.level.tolist()) == [0, 1]
     # four levels: every direction alone on its level, no crossing at all
     assert find_crossings(with_levels(net, FlightLevels(4))).n_points == 0
 
@@ -238,7 +240,8 @@ def test_a_crossing_between_two_sectors_vanishes() -> None:
     air = MemoryAirspaceCalendar.for_network(net)
     air.book("east", [(seg(net, "P0", "P1"), 0.0, 200.0)])
     (c,) = leg_conflicts(air, seg(net, "P2", "P3"), 0.0, 200.0)
-    assert c.kind == "crossing" and c.resource.endswith("at level 0")
+    assert c.kind == "crossing"
+    assert c.resource.endswith("at level 0")
 
 
 def test_stations_are_shared_by_every_level() -> None:
@@ -295,7 +298,8 @@ def test_close_approaches_see_the_levels(m200) -> None:
         )["dijkstra"]
         found[count] = close_approaches(plans, net)
     (one,) = found[1]
-    assert one.where == "corridor" and one.horizontal_m == pytest.approx(0.0, abs=1e-6)
+    assert one.where == "corridor"
+    assert one.horizontal_m == pytest.approx(0.0, abs=1e-6)
     assert found[2] == []  # 30 m apart vertically
 
 
@@ -324,7 +328,8 @@ def test_experiment_config_validates_and_applies_levels() -> None:
     with pytest.raises(ValidationError, match="levels: got 0"):
         ExperimentConfig(levels=0)
     net = ExperimentConfig(levels=4, level_spacing_m=20.0, requests=1).flown_network()
-    assert net.levels is not None and net.levels.levels == FlightLevels(4, 20.0)
+    assert net.levels is not None
+    assert net.levels.levels == FlightLevels(4, 20.0)
     assert ExperimentConfig(requests=1).flown_network().levels is None
 
 
@@ -343,7 +348,8 @@ def test_cli_levels_bad_input(value, said) -> None:
     args = ["plan", "--source", "S01", "--destination", "S20", "--payload-kg", "0.5"]
     result = CliRunner().invoke(main, [*args, "--levels", value, "--planner", "dijkstra"])
     assert result.exit_code == 2
-    assert "--levels" in result.output and said in result.output
+    assert "--levels" in result.output
+    assert said in result.output
 
 
 def test_plan_json_records_the_levels() -> None:

@@ -131,6 +131,7 @@ def find_crossings(network: Network) -> Crossings:
     # the directed segments of both lines, with the fraction each passes the meeting at
     ends = [(a[left], b[left], f1), (a[right], b[right], f2)]
     directed = [[(index(u, v), f), (index(v, u), 1.0 - f)] for u, v, f in ends]
+    level: IntArray | None
     if network.levels is None:
         meets = np.arange(len(left), dtype=np.int64)
         level = None

@@ -96,8 +96,7 @@ def check_level_count(count: object, field: str = "levels") -> int:
     ):
         return int(count)
     raise ValidationError(
-        f"{field}: got {count!r}, expected a whole number of heading sectors from 1 to "
-        f"{MAX_LEVELS}"
+        f"{field}: got {count!r}, expected a whole number of heading sectors from 1 to {MAX_LEVELS}"
     )
 
 

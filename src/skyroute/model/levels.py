@@ -98,6 +98,7 @@ ROOFTOP_MARGIN_M = 30.0
 """Base level above the highest rooftop on a network without a cruise altitude [m] (the
 BlueSky export's default fleet altitude, ``skyroute.io.bluesky.CRUISE_CLEARANCE_M``)."""
 
+
 def base_altitude_m(network: Network) -> float:
     """Altitude of level 0 on ``network`` [m above ground]: its cruise altitude, else the
     highest rooftop plus :data:`ROOFTOP_MARGIN_M` (0 + margin without stations)."""

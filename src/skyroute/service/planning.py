@@ -14,9 +14,9 @@ from skyroute.errors import ValidationError
 from skyroute.io.geojson import load_network
 from skyroute.model.airspace import AirspaceCalendar
 from skyroute.model.crossings import Crossings, find_crossings
-from skyroute.model.levels import FlightLevels, with_levels
 from skyroute.model.drones import DroneSpec, load_drone
 from skyroute.model.evaluate import Context
+from skyroute.model.levels import FlightLevels, with_levels
 from skyroute.model.network import Network
 from skyroute.model.pads import PadCalendar
 from skyroute.model.plan import Plan

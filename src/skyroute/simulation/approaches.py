@@ -26,7 +26,6 @@ from skyroute.model.levels import leg_cruise_altitude_m
 from skyroute.model.network import Network
 from skyroute.model.plan import Plan
 
-
 SEPARATION_M = 50.0
 """Horizontal separation minimum of the planned-track check [m] (the BlueSky cross-check's)."""
 VERTICAL_SEPARATION_M = 15.0
@@ -117,9 +116,9 @@ def close_approaches(
     tracks = _tracks(plans, network)
     found: list[CloseApproach] = []
     for a in range(len(tracks)):
-        ta0, ta1, pa, va, ia, ra, oa, da = tracks[a]
+        ta0, ta1, pa, va, ia, _ra, oa, da = tracks[a]
         for b in range(a + 1, len(tracks)):
-            tb0, tb1, pb, vb, ib, rb, ob, db = tracks[b]
+            tb0, tb1, pb, vb, ib, _rb, ob, db = tracks[b]
             if tb0 >= ta1:
                 break
             if ia == ib:
