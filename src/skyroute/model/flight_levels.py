@@ -125,7 +125,8 @@ class LevelAssignment:
     @property
     def segment_altitude_m(self) -> FloatArray:
         """Cruise altitude of every directed segment [m above ground]."""
-        return self.base_m + self.segment_level * self.levels.spacing_m
+        spacing = self.levels.spacing_m
+        return np.asarray(self.base_m + self.segment_level * spacing, dtype=np.float64)
 
     @property
     def directed_corridors(self) -> bool:

@@ -182,7 +182,7 @@ def with_levels(
     seg = network.segments
     base = base_altitude_m(network)
     level = sector_of(compass_heading_deg(seg.heading_rad), levels.count)
-    level_m = base + level * levels.spacing_m
+    level_m = np.asarray(base + level * levels.spacing_m, dtype=np.float64)
     alt = network.altitude_m
     keep = np.ones(len(seg), dtype=bool)
     if network.zones and len(seg):
