@@ -326,7 +326,7 @@ def test_levels_twice_are_refused() -> None:
 
 def test_experiment_config_validates_and_applies_levels() -> None:
     with pytest.raises(ValidationError, match="levels: got 0"):
-        ExperimentConfig(levels=0)
+        ExperimentConfig(levels=0, requests=1).flown_network()
     net = ExperimentConfig(levels=4, level_spacing_m=20.0, requests=1).flown_network()
     assert net.levels is not None
     assert net.levels.levels == FlightLevels(4, 20.0)

@@ -247,11 +247,9 @@ def levels_options(f: Any, defaults: bool = True) -> Any:
 
 def apply_levels(network: Network, levels: int | None, spacing_m: float) -> Network:
     """``network`` with ``levels`` flight levels (None: unchanged)."""
-    from skyroute.model.levels import FlightLevels, with_levels
+    from skyroute.model.levels import levelled
 
-    if levels is None:
-        return network
-    return with_levels(network, FlightLevels(levels, spacing_m))
+    return levelled(network, levels, spacing_m)
 
 
 def drone_options(f: Any) -> Any:

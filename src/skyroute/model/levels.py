@@ -86,6 +86,7 @@ __all__ = [
     "corridor_key",
     "leg_cruise_altitude_m",
     "leg_level",
+    "levelled",
     "profile_climb_m",
     "sector_of",
     "with_levels",
@@ -214,6 +215,19 @@ def with_levels(
     )
     assignment = LevelAssignment(levels, base, level[keep])
     return dataclasses.replace(network, segments=segments, levels=assignment)
+
+
+def levelled(
+    network: Network, count: int | None, spacing_m: float = DEFAULT_LEVEL_SPACING_M
+) -> Network:
+    """``network`` with ``count`` flight levels ``spacing_m`` apart [m] (None: unchanged).
+
+    Raises
+    ------
+    ValidationError
+        For a count or spacing out of range (:class:`FlightLevels`).
+    """
+    return network if count is None else with_levels(network, FlightLevels(count, spacing_m))
 
 
 def corridor_key(network: Network, segment: int) -> tuple[int, int]:

@@ -16,7 +16,7 @@ from skyroute.model.airspace import AirspaceCalendar
 from skyroute.model.crossings import Crossings, find_crossings
 from skyroute.model.drones import DroneSpec, load_drone
 from skyroute.model.evaluate import Context
-from skyroute.model.levels import FlightLevels, with_levels
+from skyroute.model.levels import levelled
 from skyroute.model.network import Network
 from skyroute.model.pads import PadCalendar
 from skyroute.model.plan import Plan
@@ -81,8 +81,7 @@ class PlanningState:
         network = load_network(settings.network)
         if settings.distance_scale != 1.0:
             network = network.scaled(settings.distance_scale)
-        if settings.levels is not None:
-            network = with_levels(network, FlightLevels(settings.levels, settings.level_spacing_m))
+        network = levelled(network, settings.levels, settings.level_spacing_m)
         drone = load_drone(settings.drone, settings.energy_model)
         wind: Wind = (
             WindSeries.from_csv(settings.wind_file)

@@ -25,7 +25,7 @@ from skyroute.io.geojson import load_network
 from skyroute.model.bounds import MAX_REQUESTS, check_seed
 from skyroute.model.charging import LinearCharging
 from skyroute.model.drones import DroneSpec, load_drone
-from skyroute.model.levels import DEFAULT_LEVEL_SPACING_M, FlightLevels, with_levels
+from skyroute.model.levels import DEFAULT_LEVEL_SPACING_M, levelled
 from skyroute.model.network import Network
 from skyroute.model.plan import Plan
 from skyroute.model.request import Request
@@ -64,7 +64,6 @@ CSV_COLUMNS = (
     "compute_ms",
     "proven_optimal",
 )
-
 
 PAPER_DISTANCE_BAND_KM = 30.0
 """Upper edge of the seed's figure (b) distance bands [km]: the ``paper`` preset scales the
@@ -172,11 +171,8 @@ class ExperimentConfig:
     deconflict
         Keep every fleet's booked flights apart in the air (:mod:`skyroute.model.airspace`),
         and run the same requests without for the report's deconfliction table.
-    levels
-        Fly every segment at the flight level of its heading sector, this many sectors
-        (:mod:`skyroute.model.levels`); None: no levels (the seed's model).
-    level_spacing_m
-        Vertical distance between adjacent levels [m].
+    levels, level_spacing_m
+        Flight levels: heading sectors (None: none) and their spacing [m] (docs/model.md).
     """
 
     network: str | None = None
@@ -212,7 +208,6 @@ class ExperimentConfig:
     level_spacing_m: float = DEFAULT_LEVEL_SPACING_M
 
     def __post_init__(self) -> None:
-        self.flight_levels()  # validates the levels
         if not 1 <= self.requests <= MAX_REQUESTS:
             raise ValidationError(f"requests: got {self.requests}, expected 1 to {MAX_REQUESTS}")
         check_seed("seed", self.seed)
@@ -282,19 +277,13 @@ class ExperimentConfig:
             drone = dataclasses.replace(drone, payload_levels_kg=tuple(self.payloads_kg))
         return drone
 
-    def flight_levels(self) -> FlightLevels | None:
-        """The flight levels flown, or None."""
-        if self.levels is None:
-            return None
-        return FlightLevels(self.levels, self.level_spacing_m)
-
     def flown_network(self) -> Network:
         """The network flown: loaded, scaled, with the pad override and the levels applied."""
         network = load_network(self.network).scaled(self.distance_scale)
         if self.pads_per_station is not None:
             pads = np.where(network.pads > 0, self.pads_per_station, 0).astype(np.int64)
             network = dataclasses.replace(network, pads=pads)
-        return with_levels(network, self.flight_levels())
+        return levelled(network, self.levels, self.level_spacing_m)
 
     def as_dict(self) -> dict[str, Any]:
         """Settings as plain values (for the report)."""
