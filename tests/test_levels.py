@@ -177,6 +177,21 @@ def test_climb_energy_is_the_gain_to_the_level_priced_m_g_dh_over_efficiency(m20
         assert e_level - e_plain == pytest.approx(mass * 9.81 * extra_m / 0.6, rel=1e-9)
 
 
+def test_a_roof_above_the_level_is_climbed_to_after_it(m200) -> None:
+    # roofs 10 m and 150 m, cruise 100 m: north (level 0, 100 m) climbs 90 m, then 50 m more
+    # to the 150 m roof: 140 m, the same as the net climb; south (level 1, 130 m) descends 20 m
+    # to its level and 120 m to the 10 m roof: no gain, as without levels
+    net = build([(0, 0), (0, 500)], [(0, 1)], altitudes=[10, 150], cruise=100.0)
+    lv = with_levels(net, FlightLevels(2, 30.0))
+    assert lv.segments.climb_m[seg(lv, "P0", "P1")] == 140.0
+    assert lv.segments.climb_m[seg(lv, "P1", "P0")] == 0.0
+    calm = ConstantWind(0.0, 0.0)
+    plain, levelled = Context(net, m200, calm), Context(lv, m200, calm)
+    for a, b in (("P0", "P1"), ("P1", "P0")):
+        e_plain = plain.segment(0.5, 0.0, seg(net, a, b))[1]
+        assert levelled.segment(0.5, 0.0, seg(lv, a, b))[1] == pytest.approx(e_plain, rel=1e-12)
+
+
 # ------------------------------------------------------- corridors, crossings
 
 
