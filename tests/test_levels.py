@@ -379,3 +379,30 @@ def test_plan_json_records_the_levels() -> None:
     assert plan["context"]["levels"] == {"count": 2, "spacing_m": 20.0}
     plain = CliRunner().invoke(main, [*args, "--planner", "dijkstra", "--json"])
     assert "levels" not in json.loads(plain.stdout)[0]["context"]
+
+
+def test_the_service_keys_each_direction_of_a_corridor_on_its_own_level() -> None:
+    from skyroute.service.airspace import interval_rows
+    from skyroute.service.planning import PlanningState
+    from skyroute.service.settings import ServiceSettings
+
+    with pytest.raises(ValidationError, match="levels: got 0"):
+        ServiceSettings(levels=0)
+    state = PlanningState.from_settings(ServiceSettings(levels=2))
+    net = state.network
+    assert net.levels is not None
+    assert net.levels.levels.count == 2
+
+    def corridor(a: str, b: str) -> str:
+        rows = interval_rows(net, state.crossings, H, "x", seg(net, a, b), 0.0, 10.0)
+        return next(r["resource"] for r in rows if r["kind"] == "corridor")
+
+    # S01 -> S02 and back: two levels, two resources; without levels one
+    assert corridor("S01", "S02") != corridor("S02", "S01")
+    plain = PlanningState.from_settings(ServiceSettings())
+    k, back = (seg(plain.network, "S01", "S02"), seg(plain.network, "S02", "S01"))
+    rows = [
+        next(r for r in interval_rows(plain.network, plain.crossings, H, "x", s, 0.0, 10.0))
+        for s in (k, back)
+    ]
+    assert rows[0]["resource"] == rows[1]["resource"]
