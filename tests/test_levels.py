@@ -406,3 +406,23 @@ def test_the_service_keys_each_direction_of_a_corridor_on_its_own_level() -> Non
         for s in (k, back)
     ]
     assert rows[0]["resource"] == rows[1]["resource"]
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "said"),
+    [
+        ("--levels", "0", "0 is not in the range 1<=x<=36"),
+        ("--level-spacing-m", "0", "got '0', expected a finite number in (0, 1000]"),
+    ],
+)
+def test_experiment_cli_refuses_bad_levels_before_any_work(tmp_path, option, value, said) -> None:
+    from skyroute.cli.main import main
+
+    out = tmp_path / "res"
+    result = CliRunner().invoke(
+        main, ["experiment", "--preset", "deconflict", option, value, "--out", str(out)]
+    )
+    assert result.exit_code == 2
+    assert f"Invalid value for '{option}'" in result.output
+    assert said in result.output
+    assert not out.exists()
