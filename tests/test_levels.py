@@ -426,3 +426,15 @@ def test_experiment_cli_refuses_bad_levels_before_any_work(tmp_path, option, val
     assert f"Invalid value for '{option}'" in result.output
     assert said in result.output
     assert not out.exists()
+
+
+def test_experiment_cli_flies_the_levels_and_reports_them(tmp_path) -> None:
+    from skyroute.cli.main import main
+
+    out = tmp_path / "res"
+    args = ["experiment", "--preset", "deconflict", "--requests", "3", "--planners", "dijkstra"]
+    result = CliRunner().invoke(main, [*args, "--levels", "2", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    report = (out / "report.md").read_text()
+    # sydney-cbd has no cruise altitude: level 0 at its highest roof (230 m) + 30 m
+    assert "- flight levels: 2 heading sectors, level 0 at 260 m, 30 m apart" in report

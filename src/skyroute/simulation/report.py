@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from skyroute.model.network import Network
 from skyroute.model.plan import Plan
 from skyroute.simulation.claims import Claim, outcomes_from_plans, seed_claims, wind_sample
 from skyroute.simulation.conflicts import conflicts_section
@@ -183,8 +184,20 @@ def _settings(result: ExperimentResult) -> list[str]:
             else f"- wind: {cfg.wind_speed_mps:g} m/s from {cfg.wind_from_deg:g} deg"
         ),
         f"- background pad utilisation: {100 * cfg.background_utilisation:.0f} %",
+        *_levels_line(net),
         f"- planners: {', '.join(result.plans)}",
         f"- simulation wall time: {result.wall_s:.1f} s",
+    ]
+
+
+def _levels_line(net: Network) -> list[str]:
+    """The flight levels flown, as a settings line (none without levels)."""
+    lv = net.levels
+    if lv is None:
+        return []
+    return [
+        f"- flight levels: {lv.levels.count} heading sectors, level 0 at {lv.base_m:g} m, "
+        f"{lv.levels.spacing_m:g} m apart (docs/model.md, Flight levels)"
     ]
 
 
