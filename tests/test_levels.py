@@ -213,16 +213,22 @@ def test_two_head_on_legs_meet_at_one_level_and_not_at_two() -> None:
     assert leg_conflicts(air2, back2, 60.0, 260.0) == []
 
 
-def test_fleet_counters_follow_the_levels(m200) -> None:
+def head_on_fleet(count: int, drone) -> tuple[Network, list]:
+    """Two drones on one 3 km corridor, P0->P1 at 0 s and P1->P0 at 60 s, unchecked in the
+    air: on the corridor together over [60, 200] s, their stations passed >= 60 s apart."""
     plain = build([(0, 0), (0, 3000)], [(0, 1)], cruise=60.0)
+    net = with_levels(plain, FlightLevels(count))
     reqs = [Request("a", "P0", "P1", 0.0, 0.5), Request("b", "P1", "P0", 60.0, 0.5)]
+    dijkstra = {"dijkstra": get_planner("dijkstra")}
+    plans = simulate(net, drone, ConstantWind(0.0, 0.0), reqs, dijkstra)["dijkstra"]
+    assert all(p.delivered for p in plans)
+    return net, plans
+
+
+def test_fleet_counters_follow_the_levels(m200) -> None:
     counts = {}
     for count in (1, 2):
-        net = with_levels(plain, FlightLevels(count))
-        plans = simulate(
-            net, m200, ConstantWind(0.0, 0.0), reqs, {"dijkstra": get_planner("dijkstra")}
-        )["dijkstra"]
-        assert all(p.delivered for p in plans)
+        net, plans = head_on_fleet(count, m200)
         counts[count] = (
             [c.kind for c in segment_conflicts(plans, H, network=net)],
             [c.kind for c in fleet_conflicts(plans, net, H)],
@@ -302,15 +308,10 @@ def test_buildings_are_cleared_at_the_level_altitude() -> None:
 
 
 def test_close_approaches_see_the_levels(m200) -> None:
-    # two drones head-on on one 3 km corridor: they pass each other in the air
-    plain = build([(0, 0), (0, 3000)], [(0, 1)], cruise=60.0)
-    reqs = [Request("a", "P0", "P1", 0.0, 0.5), Request("b", "P1", "P0", 60.0, 0.5)]
+    # the head-on pair passes each other in the air (at 130 s, 1950 m from P0)
     found = {}
     for count in (1, 2):
-        net = with_levels(plain, FlightLevels(count))
-        plans = simulate(
-            net, m200, ConstantWind(0.0, 0.0), reqs, {"dijkstra": get_planner("dijkstra")}
-        )["dijkstra"]
+        net, plans = head_on_fleet(count, m200)
         found[count] = close_approaches(plans, net)
     (one,) = found[1]
     assert one.where == "corridor"
