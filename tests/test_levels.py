@@ -439,3 +439,45 @@ def test_experiment_cli_flies_the_levels_and_reports_them(tmp_path) -> None:
     report = (out / "report.md").read_text()
     # sydney-cbd has no cruise altitude: level 0 at its highest roof (230 m) + 30 m
     assert "- flight levels: 2 heading sectors, level 0 at 260 m, 30 m apart" in report
+
+
+def test_the_station_gap_closes_on_two_levels(m200) -> None:
+    # S (P0) at the origin; Y (P1) 3 km due north; X (P2) 3 km at bearing 10 deg. B flies
+    # S->Y (track 0 deg) leaving S at 192 s; A flies X->S (track 190 deg) reaching S at 200 s:
+    # S is passed 8 s apart, more than the headway, so the rules allow it. On one level they
+    # are closest at 196 s, both 60 m from S with 10 deg between them: 2 x 60 sin 5 deg apart.
+    bearing = math.radians(10.0)
+    plain = build(
+        [(0, 0), (0, 3000), (3000 * math.sin(bearing), 3000 * math.cos(bearing))],
+        [(0, 1), (0, 2)],
+        cruise=60.0,
+    )
+    reqs = [Request("A", "P2", "P0", 0.0, 0.5), Request("B", "P0", "P1", 192.0, 0.5)]
+    found = {}
+    for count in (1, 2):
+        net = with_levels(plain, FlightLevels(count))
+        dijkstra = {"dijkstra": get_planner("dijkstra")}
+        plans = simulate(net, m200, ConstantWind(0.0, 0.0), reqs, dijkstra)["dijkstra"]
+        assert [p.flights[0].depart_s for p in plans] == pytest.approx([0.0, 192.0])
+        assert fleet_conflicts(plans, net, H) == []
+        found[count] = close_approaches(plans, net)
+    (gap,) = found[1]
+    assert gap.where == "station"
+    assert gap.time_s == pytest.approx(196.0, abs=1e-6)
+    assert gap.horizontal_m == pytest.approx(120.0 * math.sin(math.radians(5.0)), rel=1e-6)
+    assert found[2] == []
+
+
+def test_deconfliction_needs_no_delay_for_head_on_legs_on_two_levels(m200) -> None:
+    # the head-on pair of head_on_fleet, now deconflicted: on one level the second drone must
+    # wait for the first to clear the corridor (200 s + headway), on two it leaves on time
+    plain = build([(0, 0), (0, 3000)], [(0, 1)], cruise=60.0)
+    reqs = [Request("a", "P0", "P1", 0.0, 0.5), Request("b", "P1", "P0", 60.0, 0.5)]
+    depart = {}
+    for count in (1, 2):
+        net = with_levels(plain, FlightLevels(count))
+        dijkstra = {"dijkstra": get_planner("dijkstra")}
+        plans = simulate(net, m200, ConstantWind(0.0, 0.0), reqs, dijkstra, headway_s=H)
+        depart[count] = plans["dijkstra"][1].flights[0].depart_s
+    assert depart[1] == pytest.approx(200.0 + H, abs=1e-3)
+    assert depart[2] == pytest.approx(60.0)
