@@ -254,7 +254,7 @@ class MemoryAirspaceCalendar:
     def _insert(self, leg: BookedLeg) -> None:
         seg = self.network.segments
         u, v = int(seg.src[leg.segment]), int(seg.dst[leg.segment])
-        key = corridor_key(self.network, leg.segment)
+        key = corridor_key(self.network, u, v)
         insort(self._corridor[key], (leg.depart_s, leg.arrive_s, u < v, leg.owner))
         self._longest[key] = max(self._longest.get(key, 0.0), leg.arrive_s - leg.depart_s)
         for point, t in _points_of(self, leg.segment, leg.depart_s, leg.arrive_s):
@@ -327,7 +327,7 @@ def _spans(
     net, h, d = air.network, air.headway_s, duration_s
     seg = net.segments
     u, v = int(seg.src[k]), int(seg.dst[k])
-    a, b = corridor_key(net, k)
+    a, b = corridor_key(net, u, v)
     forward = u < v
     out: list[Span] = []
     longest = air.longest_pass_s(a, b)

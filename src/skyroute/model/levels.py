@@ -230,16 +230,14 @@ def levelled(
     return network if count is None else with_levels(network, FlightLevels(count, spacing_m))
 
 
-def corridor_key(network: Network, segment: int) -> tuple[int, int]:
-    """The airspace resource of directed ``segment``'s corridor, as a station pair.
+def corridor_key(network: Network, u: int, v: int) -> tuple[int, int]:
+    """The airspace resource of the corridor flown ``u -> v`` (station indices), as a pair.
 
     ``(min(u, v), max(u, v))``: both directions one resource, unless the network flies two or
     more levels, when each direction is its own level and its own resource ``(u, v)``.
     """
-    seg = network.segments
-    u, v = int(seg.src[segment]), int(seg.dst[segment])
     lv = network.levels
-    if lv is not None and lv.directed_corridors:
+    if lv is not None and lv.levels.count >= 2:
         return u, v
     return (u, v) if u < v else (v, u)
 

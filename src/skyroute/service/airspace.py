@@ -55,7 +55,7 @@ def interval_rows(
     w = window_s(headway_s)
     seg = network.segments
     u, v = int(seg.src[segment]), int(seg.dst[segment])
-    a, b = corridor_key(network, segment)  # with flight levels: one resource per direction
+    a, b = corridor_key(network, u, v)  # with flight levels: one resource per direction
     rows = [
         {
             "booking_id": booking_id,
