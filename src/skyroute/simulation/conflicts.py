@@ -23,7 +23,9 @@ the 50 m separation minimum used in the BlueSky cross-check
 A gap short of the headway by less than :data:`~skyroute.model.airspace.TIME_TOLERANCE_S`
 (rounding) is not a conflict. :func:`fleet_conflicts` also counts drones passing one station
 or one crossing of two segments within the headway, by the rules of the airspace calendar
-(:mod:`skyroute.model.airspace`) that deconfliction keeps.
+(:mod:`skyroute.model.airspace`) that deconfliction keeps. On a network with flight levels
+(:mod:`skyroute.model.levels`) both counts follow the levels: the two directions of a segment
+are two levels (no head-on), and a crossing is shared only by directions on one level.
 """
 
 from __future__ import annotations
@@ -68,7 +70,8 @@ class SegmentConflict:
     planner
         Fleet (planner) both belong to.
     segment
-        The two station ids, sorted.
+        The two station ids, sorted (with two or more flight levels: as flown, the
+        direction is its own level).
     request_a, request_b
         The two plans' requests (``request_a`` departs onto the segment first).
     time_s
@@ -132,7 +135,10 @@ def _check_headway(headway_s: float) -> None:
 
 
 def segment_conflicts(
-    plans: Sequence[Plan], headway_s: float = DEFAULT_HEADWAY_S, planner: str | None = None
+    plans: Sequence[Plan],
+    headway_s: float = DEFAULT_HEADWAY_S,
+    planner: str | None = None,
+    network: Network | None = None,
 ) -> list[SegmentConflict]:
     """Conflicts among the delivered ``plans`` of one fleet, ordered by time.
 
@@ -144,16 +150,26 @@ def segment_conflicts(
         Smallest allowed passing-time difference [s].
     planner
         Name recorded in the results (default: the first plan's planner).
+    network
+        The network flown; on one with two or more flight levels
+        (:mod:`skyroute.model.levels`) the two directions of a segment fly different levels
+        and never meet head-on (None: one altitude band per segment).
     """
     _check_headway(headway_s)
     name = planner if planner is not None else (plans[0].planner if plans else "")
+    lv = network.levels if network is not None else None
+    directed = lv is not None and lv.directed_corridors
     # (depart, arrive, forward?, plan index) per undirected segment
     by_segment: dict[tuple[str, str], list[tuple[float, float, bool, int]]] = defaultdict(list)
     for i, plan in enumerate(plans):
         if not plan.delivered:
             continue
         for f in plan.flights:
-            key = (f.origin, f.target) if f.origin <= f.target else (f.target, f.origin)
+            key = (
+                (f.origin, f.target)
+                if f.origin <= f.target or directed
+                else (f.target, f.origin)
+            )
             by_segment[key].append((f.depart_s, f.arrive_s, f.origin == key[0], i))
     found: list[SegmentConflict] = []
     for key, flights in by_segment.items():
@@ -262,7 +278,7 @@ def summarise_conflicts(
     ``network`` the station and crossing conflicts too."""
     out = []
     for name, plans in plans_by_planner.items():
-        found = segment_conflicts(plans, headway_s, planner=name)
+        found = segment_conflicts(plans, headway_s, planner=name, network=network)
         pairs = {frozenset((c.request_a, c.request_b)) for c in found}
         stations = crossings = None
         if network is not None:
@@ -323,3 +339,4 @@ def conflicts_section(
             f"| {per} |{extra}"
         )
     return "\n".join(lines) + "\n"
+

@@ -25,6 +25,7 @@ from skyroute.io.geojson import load_network
 from skyroute.model.bounds import MAX_REQUESTS, check_seed
 from skyroute.model.charging import LinearCharging
 from skyroute.model.drones import DroneSpec, load_drone
+from skyroute.model.levels import DEFAULT_LEVEL_SPACING_M, levelled
 from skyroute.model.network import Network
 from skyroute.model.plan import Plan
 from skyroute.model.request import Request
@@ -63,7 +64,6 @@ CSV_COLUMNS = (
     "compute_ms",
     "proven_optimal",
 )
-
 
 PAPER_DISTANCE_BAND_KM = 30.0
 """Upper edge of the seed's figure (b) distance bands [km]: the ``paper`` preset scales the
@@ -171,6 +171,8 @@ class ExperimentConfig:
     deconflict
         Keep every fleet's booked flights apart in the air (:mod:`skyroute.model.airspace`),
         and run the same requests without for the report's deconfliction table.
+    levels, level_spacing_m
+        Flight levels: heading sectors (None: none) and their spacing [m] (docs/model.md).
     """
 
     network: str | None = None
@@ -202,6 +204,8 @@ class ExperimentConfig:
     payloads_kg: tuple[float, ...] | None = None
     conflict_headway_s: float = DEFAULT_HEADWAY_S
     deconflict: bool = False
+    levels: int | None = None
+    level_spacing_m: float = DEFAULT_LEVEL_SPACING_M
 
     def __post_init__(self) -> None:
         if not 1 <= self.requests <= MAX_REQUESTS:
@@ -274,12 +278,12 @@ class ExperimentConfig:
         return drone
 
     def flown_network(self) -> Network:
-        """The network flown: loaded, scaled, with the pad override applied."""
+        """The network flown: loaded, scaled, with the pad override and the levels applied."""
         network = load_network(self.network).scaled(self.distance_scale)
         if self.pads_per_station is not None:
             pads = np.where(network.pads > 0, self.pads_per_station, 0).astype(np.int64)
             network = dataclasses.replace(network, pads=pads)
-        return network
+        return levelled(network, self.levels, self.level_spacing_m)
 
     def as_dict(self) -> dict[str, Any]:
         """Settings as plain values (for the report)."""
