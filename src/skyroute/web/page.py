@@ -20,8 +20,15 @@ from skyroute.model.network import Network
 
 Mode = Literal["service", "standalone"]
 
-STATIC_FILES = ("app.js", "style.css", "vendor/leaflet/leaflet.js", "vendor/leaflet/leaflet.css")
-"""Files of the package's ``web/static`` folder the page uses."""
+STATIC_FILES = (
+    "app.js",
+    "airspace.js",
+    "style.css",
+    "vendor/leaflet/leaflet.js",
+    "vendor/leaflet/leaflet.css",
+)
+"""Files of the package's ``web/static`` folder the page uses (``airspace.js``, the booked
+flights' timeline, in service mode only: a standalone page has no booked flights)."""
 
 
 def static_text(name: str) -> str:
@@ -165,6 +172,7 @@ def render_page(
         )
         body = (
             f'<script src="{static_url}/vendor/leaflet/leaflet.js"></script>\n'
+            f'<script src="{static_url}/airspace.js"></script>\n'
             f'<script src="{static_url}/app.js"></script>'
         )
     else:

@@ -4,7 +4,8 @@
  *   "service"    - served by `skyroute serve`: plans, books and cancels through the /v1 API
  *                  with the bearer token entered once in the page (kept in localStorage);
  *   "standalone" - written by `skyroute plan --html`: the plans are inlined, no server.
- * Times are seconds since the Unix epoch (UTC) as in the API.
+ * Times are seconds since the Unix epoch (UTC) as in the API. In service mode the booked
+ * flights' timeline under the map is airspace.js (loaded before this file).
  */
 (function () {
   "use strict";
@@ -115,6 +116,8 @@
       if (ev.key === "ArrowRight") { ev.preventDefault(); setWidth(width() - 40); }
     });
   })();
+  // The map's box changes size when the panel is resized and when the timeline under it grows.
+  if (window.ResizeObserver) { new ResizeObserver(function () { map.invalidateSize(); }).observe($("map")); }
   var bounds = L.latLngBounds(net.stations.map(function (s) { return [s.lat, s.lon]; }));
   map.fitBounds(bounds.pad(0.08));
 
@@ -439,6 +442,7 @@
         message("Booked " + booking.id + ": " + booking.reservations.length + " pad reservation(s).", "info");
         refreshBookings();
         if (state.station) { showStation(state.station); }
+        if (air) { air.refresh(); }
       })
       .catch(function (err) { message(err.message); $("book-button").disabled = false; });
   }
@@ -448,16 +452,20 @@
       var ul = $("bookings");
       ul.innerHTML = "";
       (list || []).forEach(function (bk) {
-        var li = el("li", { "data-booking-id": bk.id, "class": bk.status });
+        var li = el("li", { "data-booking-id": bk.id, "class": bk.status + (bk.id === state.airSelected ? " selected" : ""), tabindex: "0", title: "Show this booking's flights in the timeline" });
+        li.addEventListener("click", function () { showBookingFlights(bk); });
+        li.addEventListener("keydown", function (ev) { if (ev.key === "Enter" && ev.target === li) { showBookingFlights(bk); } });
         var p = bk.plan || {};
         li.appendChild(document.createTextNode(bk.id.slice(0, 8) + " " + (p.route ? p.route[0] + " → " + p.route[p.route.length - 1] : "") + " (" + bk.status + ", " + bk.reservations.length + " pads) "));
         if (bk.status === "booked") {
           var btn = el("button", { type: "button", "data-testid": "cancel-booking", "aria-label": "Cancel booking " + bk.id }, "Cancel");
-          btn.addEventListener("click", function () {
+          btn.addEventListener("click", function (ev) {
+            ev.stopPropagation();
             api("DELETE", "/v1/bookings/" + encodeURIComponent(bk.id)).then(function () {
               message("Cancelled " + bk.id + "; its pads are free again.", "info");
               refreshBookings();
               if (state.station) { showStation(state.station); }
+              if (air) { air.refresh(); }
             }).catch(function (err) { message(err.message); });
           });
           li.appendChild(btn);
@@ -465,6 +473,29 @@
         ul.appendChild(li);
       });
     }).catch(function (err) { message(err.message); });
+  }
+
+  // ------------------------------------------------------------------ the booked flights in time
+  var air = null;
+  function bookingSelected(id) {
+    state.airSelected = id;
+    Array.prototype.forEach.call($("bookings").querySelectorAll("li"), function (li) {
+      var on = li.getAttribute("data-booking-id") === id;
+      li.classList.toggle("selected", on);
+      if (on) { li.scrollIntoView({ block: "nearest" }); }
+    });
+  }
+  // A booking clicked in the list: its flights, the window moved to them if they lie outside it.
+  function showBookingFlights(bk) {
+    if (!air) { return; }
+    var flights = ((bk.plan || {}).legs || []).filter(function (l) { return l.kind === "flight"; });
+    if (!flights.length || bk.status !== "booked") { air.selectBooking(null); return; }
+    var first = flights[0].depart_s, last = flights[flights.length - 1].arrive_s;
+    var st = air.state;
+    var done = function () { air.setTime(st.t >= first && st.t < last ? st.t : first); air.selectBooking(bk.id); };
+    if (first >= st.from && first < st.to) { done(); return; }
+    st.t = first;
+    air.setWindow(first - 60, st.to - st.from).then(done);
   }
 
   // ------------------------------------------------------------------ stations and pad timelines
@@ -540,6 +571,7 @@
       window.localStorage.setItem(TOKEN_KEY, $("token").value.trim());
       message("Token saved in this browser.", "info");
       refreshBookings();
+      if (air) { air.refresh(); }
     });
     $("plan-form").addEventListener("submit", function (ev) { ev.preventDefault(); plan(); });
     $("book-button").addEventListener("click", book);
@@ -555,6 +587,10 @@
     });
     $("set-source").addEventListener("click", function () { $("source").value = state.station; markEnds(); });
     $("set-destination").addEventListener("click", function () { $("destination").value = state.station; markEnds(); });
+    air = window.SkyrouteAirspace.create({
+      map: map, byId: byId, api: api, token: token, fmtClock: fmtClock, svgEl: svgEl,
+      message: message, releaseS: releaseS, onSelect: bookingSelected
+    });
     refreshBookings();
     if (fromLink()) { picking = null; plan(); }
   } else {
@@ -566,5 +602,5 @@
       showPlans(data.plans);
     }
   }
-  window.skyroute = { state: state, map: map, plan: plan };
+  window.skyroute = { state: state, map: map, plan: plan, airspace: air };
 })();
