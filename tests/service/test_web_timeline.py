@@ -113,7 +113,10 @@ def _open(browser: Any, b: Booked, operator: str, width: int = 1280, height: int
 
 
 def _at(page: Any, t: float) -> None:
-    """Move the slider to ``t`` as a drag does: set its value, fire ``input``."""
+    """Move the slider to ``t`` (a whole second: its step) as a drag does: set its value,
+    fire ``input``."""
+    assert t == int(t), f"the slider moves by whole seconds, not to {t}"
+    t = int(t)
     page.eval_on_selector(
         "[data-testid=air-time]",
         "(e, t) => { e.value = String(t); e.dispatchEvent(new Event('input', {bubbles: true})); }",
@@ -125,8 +128,10 @@ def _at(page: Any, t: float) -> None:
 
 
 def _drawn(page: Any) -> list[tuple[str, str, str]]:
+    """The drawn corridors: (origin, target, "true" for the caller's own or "false")."""
     return sorted(
-        page.eval_on_selector_all(
+        tuple(c)
+        for c in page.eval_on_selector_all(
             "path[data-testid=air-corridor]",
             "es => es.map(e => [e.dataset.origin, e.dataset.target, e.dataset.mine])",
         )
@@ -200,7 +205,7 @@ def test_the_slider_draws_each_leg_in_the_air_and_its_drone_between_its_stations
     # every flight and after the last: nothing in the air, nothing drawn
     gap = math.ceil(out["arrive_s"]) + 1
     assert gap < back["depart_s"]
-    for t in (gap, WINDOW_FROM_S + 60, max(g["arrive_s"] for g in legs) + 60):
+    for t in (gap, WINDOW_FROM_S + 60, math.ceil(max(g["arrive_s"] for g in legs)) + 60):
         _at(page, t)
         assert _drawn(page) == []
         assert page.locator("[data-testid=air-drone]").count() == 0
@@ -264,7 +269,7 @@ def _frames(page: Any, n: int = 3) -> None:
 def test_play_moves_the_time_and_pause_stops_it(browser: Any, booked: Booked) -> None:
     legs = _airspace(booked, "alpha")
     page = _open(browser, booked, "alpha")
-    _at(page, RELEASE_S)
+    _at(page, int(RELEASE_S))
     page.select_option("#air-speed", "300")
     page.click("[data-testid=air-play]")
     assert page.get_attribute("[data-testid=air-play]", "aria-pressed") == "true"
