@@ -14,7 +14,6 @@ import math
 from collections.abc import Iterator
 from dataclasses import dataclass
 from datetime import UTC, datetime
-from pathlib import Path
 from typing import Any
 
 import httpx
@@ -232,7 +231,8 @@ def test_clicking_a_bar_selects_its_booking(browser: Any, booked: Booked) -> Non
     assert page.locator("[data-testid=air-bar].selected").count() == 1
     # the booking is marked in the caller's list, and the time moved to the click: the
     # middle of the bar, so that leg is in the air and drawn as selected
-    assert page.locator(f"[data-testid=bookings] li.selected[data-booking-id='{booking}']").count() == 1
+    listed = page.locator(f"[data-testid=bookings] li.selected[data-booking-id='{booking}']")
+    assert listed.count() == 1
     assert f"your booking {booking[:8]}" in page.locator("[data-testid=air-status]").inner_text()
     leg = _legs_of(legs, "S00", "S11")
     t = float(page.input_value("[data-testid=air-time]"))
