@@ -80,6 +80,7 @@
       var span = st.to - st.from, most = Math.max(2, Math.floor((W - LABEL_W - RIGHT) / 56));
       var step = TICK_STEPS.filter(function (s) { return span / s <= most; })[0] || span;
       for (var t = Math.ceil(st.from / step) * step; t <= st.to; t += step) {
+        if (x(t) < LABEL_W + 14) { continue; }  // its label would run into the rows' labels
         svg.appendChild(ctx.svgEl("line", { x1: x(t), y1: AXIS_H - 5, x2: x(t), y2: AXIS_H, stroke: "#8c959f" }));
         var txt = ctx.svgEl("text", { x: x(t), y: AXIS_H - 7, "text-anchor": "middle", "font-size": 10, fill: "#59636e" });
         txt.textContent = ctx.fmtClock(t).slice(0, 5);
