@@ -320,5 +320,14 @@ def test_the_timeline_fits_at_1280_follows_the_panel_and_fits_a_phone(
     assert phone.locator("[data-testid=air-time]").is_visible()
     assert phone.locator("[data-testid=air-strip]").is_visible()
     assert phone.locator("[data-testid=plan-button]").is_visible()
+    # selecting a booking from the strip marks it in the list but leaves the page where it is
+    phone.wait_for_selector("[data-testid=bookings] li.booked")
+    booking = booked.ids["S00S10"]
+    bar = phone.locator(f"[data-testid=air-bar][data-booking-id='{booking}']")
+    bar.scroll_into_view_if_needed()
+    before_y = phone.evaluate("window.scrollY")
+    bar.click()
+    phone.wait_for_selector(f"[data-testid=bookings] li.selected[data-booking-id='{booking}']")
+    assert phone.evaluate("window.scrollY") == before_y
     assert phone.errors == []
     phone.close()

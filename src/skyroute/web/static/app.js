@@ -482,7 +482,13 @@
     Array.prototype.forEach.call($("bookings").querySelectorAll("li"), function (li) {
       var on = li.getAttribute("data-booking-id") === id;
       li.classList.toggle("selected", on);
-      if (on) { li.scrollIntoView({ block: "nearest" }); }
+      // Shown by scrolling the side panel only (on a phone the page itself would scroll away
+      // from the timeline the click was in).
+      var panel = $("panel");
+      if (on && panel.scrollHeight > panel.clientHeight) {
+        var r = li.getBoundingClientRect(), p = panel.getBoundingClientRect();
+        if (r.top < p.top || r.bottom > p.bottom) { panel.scrollTop += r.top - p.top - p.height / 2; }
+      }
     });
   }
   // A booking clicked in the list: its flights, the window moved to them if they lie outside it.
