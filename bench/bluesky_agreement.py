@@ -4,7 +4,9 @@
 
 Plans seeded random requests on the embedded network (every planner, one wind), flies them
 all in one headless BlueSky run and prints the distribution of the relative error of each
-leg's duration, per planner. Needs ``bluesky-simulator``.
+leg's duration, per planner, then split by cause (geodesy, the speed changes of take-off,
+turns and landing, the rest) for first legs and legs after a fly-through station, and the
+vertical phases against the drone model's. Needs ``bluesky-simulator``.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from skyroute.model.evaluate import Context
 from skyroute.model.request import Request
 from skyroute.model.wind import ConstantWind
 from skyroute.planners import get_planner, planner_names
-from skyroute.simulation.crosscheck import crosscheck, error_stats
+from skyroute.simulation.crosscheck import causes, crosscheck, error_stats, vertical_stats
 
 
 def main() -> None:
@@ -66,6 +68,25 @@ def main() -> None:
     print(
         f"| all | {int(s['flown'])}/{int(s['legs'])} | {100 * s['mean']:+.3f} | "
         f"{100 * s['median_abs']:.3f} | {100 * s['p95_abs']:.3f} | {100 * s['max_abs']:.3f} |"
+    )
+    print()
+    print("| legs | n | mean error % | geodesy % | speed changes % | rest: mean abs %, max abs % "
+          "| over 2 % (after geodesy and speed changes) |")
+    print("|---|---|---|---|---|---|---|")
+    for name, c in causes(every).items():
+        print(
+            f"| {name} | {int(c['legs'])} | {100 * c['mean']:+.3f} | {100 * c['geodesy']:+.3f} | "
+            f"{100 * c['speed_change']:+.3f} | {100 * c['residual_mean_abs']:.3f}, "
+            f"{100 * c['residual_max_abs']:.3f} | {int(c['over'])} ({int(c['residual_over'])}) |"
+        )
+    v = vertical_stats([r for c in checks for r in c.runs])
+    print()
+    print(
+        f"take-off {v['takeoff_mean_s']:.2f} s (model {v['takeoff_model_mean_s']:.2f} s, "
+        f"largest excess {v['takeoff_max_excess_s']:.2f} s), landing {v['landing_mean_s']:.2f} s "
+        f"(model {v['landing_model_mean_s']:.2f} s, largest excess "
+        f"{v['landing_max_excess_s']:.2f} s); {int(v['landed'])}/{int(v['runs'])} landed, "
+        f"within {v['landing_offset_max_m']:.1f} m of the pad"
     )
 
 

@@ -133,11 +133,16 @@ def test_scenario_commands_positions_wind_and_times(net):
     # Wind: direction it blows from, speed in knots (5 m/s = 9.7192 kt).
     (wind_line,) = [line for line in text.splitlines() if ">WIND " in line]
     assert wind_line.split(",")[-2:] == ["180.000", "9.7192"]
-    # Cruise altitude: highest rooftop + 30 m, in feet.
+    # Created on the source's rooftop; climbs to the highest rooftop + 30 m, in feet.
+    assert float(cre[0].split(",")[5]) == pytest.approx(
+        net.altitude_m[net.index("S01")] / 0.3048, abs=0.01
+    )
     alt_ft = (float(np.max(net.altitude_m)) + 30.0) / 0.3048
-    assert float(cre[0].split(",")[5]) == pytest.approx(alt_ft, abs=0.01)
-    # A delete at the last waypoint of every run, a protected zone of 50 m (in NM).
-    assert text.count(" DO DEL ") == len(cre)
+    climbs = [line for line in text.splitlines() if re.search(r">ALT SR\d+,", line)]
+    assert len(climbs) == len(cre)
+    assert float(climbs[0].split(",")[1]) == pytest.approx(alt_ft, abs=0.01)
+    # Deleted on the last station's rooftop, once landed; a protected zone of 50 m (in NM).
+    assert len(re.findall(r" ATALT [0-9.]+ DEL SR\d+$", text, flags=re.MULTILINE)) == len(cre)
     assert "ZONER 0.026998" in text
 
 
@@ -208,22 +213,17 @@ def test_a_wrong_speed_is_caught(net, workdir):
     wind = ConstantWind(5.0, 180.0)
     plans = _plans(net, wind, [("S01", "S20", 0.0, 0.5)], ["optimal"])
     sc = build_scenario(plans, net, wind)
-    bad_text = re.sub(
-        r"(>CRE [^\n]*,)([0-9.]+)$",
-        lambda m: m.group(1) + f"{float(m.group(2)) * 1.05:.4f}",
-        sc.text,
-        flags=re.MULTILINE,
-    )
-    bad_text = re.sub(
-        r"(DO MOVE [^\n]*,)([0-9.]+)$",
-        lambda m: m.group(1) + f"{float(m.group(2)) * 1.05:.4f}",
-        bad_text,
-        flags=re.MULTILINE,
-    )
+    bad_text = sc.text
+    for a in sc.aircraft:  # every leg's commanded speed, not the turn and hover speeds
+        for leg in a.legs:
+            bad_text = bad_text.replace(
+                f"SPD {a.callsign},{leg.cas_kt:.4f}\n",
+                f"SPD {a.callsign},{leg.cas_kt * 1.05:.4f}\n",
+            )
     assert bad_text != sc.text
     bad = type(sc)(bad_text, sc.aircraft, sc.start_s, sc.cruise_altitude_m, sc.aircraft_type)
     legs, _ = compare(bad, run_bluesky(bad, workdir))
-    errors = [leg.relative_error for leg in legs]
+    errors = [leg.residual_error for leg in legs]  # less geodesy and speed changes
     assert all(e < -0.03 for e in errors), errors
 
 
@@ -619,8 +619,9 @@ def test_the_networks_cruise_altitude_is_flown():
     plans = _plans(net, ConstantWind(0.0, 0.0), [("A", "B", 0.0, 0.5)], ["los"])
     sc = build_scenario(plans, net, ConstantWind(0.0, 0.0))
     assert sc.cruise_altitude_m == 35.0
-    cre = next(line for line in sc.text.splitlines() if ">CRE " in line)
-    assert float(cre.split(",")[5]) == pytest.approx(35.0 / 0.3048, abs=0.01)  # feet
+    climb = next(line for line in sc.text.splitlines() if re.search(r">ALT SR\d+,", line))
+    assert float(climb.split(",")[1]) == pytest.approx(35.0 / 0.3048, abs=0.01)  # feet
+    assert {leg.cruise_altitude_m for a in sc.aircraft for leg in a.legs} == {35.0}
 
 
 @needs_bluesky
@@ -630,3 +631,134 @@ def test_dt_is_honoured_from_the_first_step(net, workdir):
     (check,) = crosscheck(plans, net, wind, workdir=workdir, dt_s=0.5)
     assert check.log["first_step_s"] == pytest.approx(0.5)
     assert check.log["dt_s"] == 0.5
+
+
+# ------------------------------------------------------------ flown like a drone
+def _corner(cruise_altitude_m=60.0, leg_m=1500.0, turn_deg=90.0):
+    """A -> B east, then B -> C turning left by ``turn_deg``: rooftops 20, 25 and 30 m."""
+    from skyroute.model.network import Network
+
+    lat0, lon0 = 60.17, 24.94
+    m_lat = 1.0 / 111_320.0
+    m_lon = m_lat / math.cos(math.radians(lat0))
+    heading = math.radians(turn_deg)  # counter-clockwise from east
+    x = [0.0, leg_m, leg_m + leg_m * math.cos(heading)]
+    y = [0.0, 0.0, leg_m * math.sin(heading)]
+    return Network.build(
+        name="corner", ids=["A", "B", "C"], names=["A", "B", "C"],
+        lon=np.array([lon0 + xi * m_lon for xi in x]), lat=np.array([lat0 + yi * m_lat for yi in y]),
+        altitude_m=np.array([20.0, 25.0, 30.0]), pads=np.array([1, 1, 1]),
+        explicit_pairs=np.array([[0, 1], [1, 2]]), cruise_altitude_m=cruise_altitude_m,
+    )
+
+
+def _through(net, wind, route=("A", "B", "C"), rid="r"):
+    ctx = Context(net, get_drone("m200v2"), wind)
+    req = Request(rid, route[0], route[-1], 0.0, 0.5)
+    plan = evaluate(ctx, req, [net.index(s) for s in route], planner="corner")
+    assert plan.delivered, plan.reason
+    return plan.to_dict()
+
+
+@pytest.fixture(scope="module")
+def corner_flown(bluesky_installed, workdir):
+    """One drone A -> B -> C flown through B (a 90 deg turn) in calm, at BlueSky's default step."""
+    net = _corner()
+    wind = ConstantWind(0.0, 0.0)
+    plans = [_through(net, wind)]
+    (check,) = crosscheck(plans, net, wind, workdir=workdir)
+    return net, check
+
+
+@needs_bluesky
+def test_a_take_off_starts_on_the_rooftop_at_speed_0_and_reaches_cruise(corner_flown):
+    net, check = corner_flown
+    text = check.scenario.text
+    cre = next(line for line in text.splitlines() if ">CRE " in line)
+    assert float(cre.split(",")[5]) == pytest.approx(20.0 / 0.3048, abs=0.01)  # rooftop, feet
+    assert float(cre.split(",")[6]) == 0.0  # standing still (calm)
+    (run,) = check.runs
+    # the drone model's take-off: 20 s from the 20 m roof to 60 m, 2 m/s (BlueSky ramps its
+    # vertical speed at about 1.5 m/s^2, so a little longer)
+    assert run.takeoff_model_s == pytest.approx(20.0)
+    assert 20.0 <= run.takeoff_s <= 22.5
+    assert run.climb_drift_m < 0.5  # straight up
+    first = check.log["aircraft"][run.callsign]
+    assert first["first"][3] == pytest.approx(20.0, abs=0.5)  # first sample on the roof
+    assert first["first"][4] < 0.5  # not moving over the ground
+
+
+@needs_bluesky
+def test_a_landing_ends_on_the_rooftop(corner_flown):
+    _, check = corner_flown
+    (run,) = check.runs
+    assert run.roof_m == 30.0
+    assert run.landed_altitude_m == pytest.approx(30.0, abs=0.5)  # deleted on C's roof
+    assert run.landing_offset_m < 3.0  # over its pad
+    # stop from the approach speed, then 30 m down at the drone model's 20 s (1.5 m/s)
+    assert run.landing_model_s == pytest.approx(20.0)
+    assert 20.0 <= run.landing_s <= 25.0
+
+
+@needs_bluesky
+def test_a_turn_station_is_flown_by_the_autopilot(corner_flown):
+    _, check = corner_flown
+    text = check.scenario.text
+    assert "MOVE" not in text
+    assert re.search(r"ATDIST [^ ]+ SPD SR000001,", text)  # slows down before B
+    first, second = check.legs
+    assert second.after_turn and second.turn_deg == pytest.approx(90.0, abs=0.01)
+    assert first.cross_track_m < 1.0  # flies over B
+    assert second.cross_track_m < 6.0  # and reaches C's line after a turn within 5 m
+    # the turn costs time: both legs longer than planned, by about the speed changes
+    assert first.flown_s > first.planned_s and second.flown_s > second.planned_s
+    for leg in check.legs:
+        assert abs(leg.residual_error) < 0.005, leg
+
+
+@needs_bluesky
+def test_times_on_a_hand_made_network_are_within_tolerance(corner_flown):
+    _, check = corner_flown
+    for leg in check.legs:
+        assert abs(leg.relative_error) < 0.02, leg  # 1.5 km legs: speed changes under 2 %
+        assert abs(leg.geodesy) < 0.005
+
+
+def test_each_leg_takes_its_altitude_from_one_function(monkeypatch):
+    """Flight levels can be plugged in at ``leg_cruise_altitude_m``: the scenario follows it."""
+    import skyroute.io.bluesky as export
+
+    net = _corner()
+    plans = [_through(net, ConstantWind(0.0, 0.0))]
+    flat = build_scenario(plans, net, ConstantWind(0.0, 0.0))
+    assert {leg.cruise_altitude_m for leg in flat.aircraft[0].legs} == {60.0}
+    assert " DO ALT " not in flat.text  # one altitude: no climb at B
+    levels = {("A", "B"): 60.0, ("B", "C"): 75.0}
+
+    def by_leg(network, segment, fleet_altitude_m):
+        u, v = network.segments.src[segment], network.segments.dst[segment]
+        return levels[(network.ids[u], network.ids[v])]
+
+    monkeypatch.setattr(export, "leg_cruise_altitude_m", by_leg)
+    sc = build_scenario(plans, net, ConstantWind(0.0, 0.0))
+    first, second = sc.aircraft[0].legs
+    assert (first.cruise_altitude_m, second.cruise_altitude_m) == (60.0, 75.0)
+    # climbs to 75 m as it passes B, and lands from 75 m on C's roof
+    assert re.search(r"AT SR000001001 DO ALT SR000001,246\.06,", sc.text)
+    assert second.cas_kt < first.cas_kt  # same airspeed, less CAS higher up
+    assert tas_to_cas(second.tas_mps, 75.0) / KNOT_MPS == pytest.approx(second.cas_kt)
+
+
+def test_vertical_speed_limits_are_bluesky_own():
+    import json
+    from importlib import util
+
+    from skyroute.io.bluesky_checks import VERTICAL_SPEEDS
+
+    spec = util.find_spec("bluesky")
+    if spec is None or spec.origin is None:
+        pytest.skip("bluesky-simulator is not installed")
+    data = Path(spec.origin).parent / "resources/performance/OpenAP/rotor/aircraft.json"
+    table = {k.upper(): v for k, v in json.loads(data.read_text()).items()}
+    for code, (up, down) in VERTICAL_SPEEDS.items():
+        assert (table[code]["envelop"]["vs_max"], -table[code]["envelop"]["vs_min"]) == (up, down)

@@ -82,6 +82,7 @@ def crosscheck_bluesky(
     and never count against each other.
     """
     from skyroute.io.files import atomic_write_text
+    from skyroute.simulation.crosscheck import causes, vertical_stats
     from skyroute.simulation.crosscheck import crosscheck as run_check
     from skyroute.simulation.crosscheck import error_stats
 
@@ -136,6 +137,26 @@ def crosscheck_bluesky(
                 f"{100 * stats['median_abs']:.3f} %, p95 {100 * stats['p95_abs']:.3f} %, "
                 f"max {100 * stats['max_abs']:.3f} %"
             )
+        split = causes(check.legs)
+        for name, c in split.items():
+            click.echo(
+                f"  {name.replace('_', ' ')} legs {int(c['legs'])}: mean {100 * c['mean']:+.3f} % "
+                f"= geodesy {100 * c['geodesy']:+.3f} % + speed changes "
+                f"{100 * c['speed_change']:+.3f} % + rest; |rest| mean "
+                f"{100 * c['residual_mean_abs']:.3f} %, max {100 * c['residual_max_abs']:.3f} %; "
+                f"over 2 %: {int(c['over'])} ({int(c['residual_over'])} after geodesy and speed "
+                "changes)"
+            )
+        vertical = vertical_stats(check.runs)
+        if vertical:
+            click.echo(
+                f"  take-off {vertical['takeoff_mean_s']:.1f} s (model "
+                f"{vertical['takeoff_model_mean_s']:.1f} s), landing "
+                f"{vertical['landing_mean_s']:.1f} s (model {vertical['landing_model_mean_s']:.1f} "
+                f"s) on average; {int(vertical['landed'])}/{int(vertical['runs'])} landed, "
+                f"within {vertical['landing_offset_max_m']:.1f} m of their pads, climbs within "
+                f"{vertical['climb_drift_max_m']:.1f} m"
+            )
         per = 1000.0 * len(check.losses) / check.deliveries
         click.echo(
             f"  losses of separation ({settings.separation_m:g} m / "
@@ -155,6 +176,8 @@ def crosscheck_bluesky(
                 "planner": check.planner,
                 "deliveries": check.deliveries,
                 "errors": stats,
+                "causes": split,
+                "vertical": vertical,
                 "legs": [
                     {
                         "request": leg.request,

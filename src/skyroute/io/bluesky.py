@@ -8,18 +8,19 @@ approach", ICRAT 2016; https://github.com/TUDelft-CNS-ATM/bluesky, on PyPI as
 What the scenario says, and why
 -------------------------------
 * **One aircraft per airborne run.** A drone is in the air from a take-off to the next landing
-  (a recharging stop or the destination). Each run is one BlueSky aircraft (``CRE``) created at
-  the run's planned take-off time at its first station, already at cruise altitude and cruise
-  speed, pointing along its first leg; it is deleted (``DEL``) as it passes its last station.
-  A landed drone is on a pad, not in the airspace: its **hold** at a stop (pad wait plus
-  charge) is the time between the deletion and the next run's creation, scheduled at the
-  planned departure. Take-off and landing (vertical) phases are not flown: skyroute's
-  flight times do not contain them either.
+  (a recharging stop or the destination). Each run is one BlueSky aircraft created (``CRE``)
+  at the run's planned take-off time on its first station's rooftop, standing still; it
+  climbs vertically to cruise, flies its legs, stops over its last station, descends to the
+  rooftop and is deleted (``DEL``) once landed (:mod:`skyroute.io.bluesky_profile` says how,
+  with the vertical speeds and turn speeds of a multirotor). A landed drone is on a pad, not
+  in the airspace: its **hold** at a stop (pad wait plus charge) is the time between its
+  landing and the next run's creation, scheduled at the planned departure.
 * **Waypoints** are the stations of the run (``ADDWPT``, fly-over, so the drone passes over each
-  station) at one **cruise altitude** for the whole fleet: the one given, else the network's
-  own cruise altitude (the altitude its segments were cut at, buildings and zones), else the
-  highest rooftop plus :data:`CRUISE_CLEARANCE_M`. A zone's band is never entered: an
-  altitude inside the band of a zone that a flown segment crosses is refused
+  station) at each leg's **cruise altitude**, :func:`leg_cruise_altitude_m`: today the
+  fleet's one altitude, the one given, else the network's own cruise altitude (the altitude
+  its segments were cut at, buildings and zones), else the highest rooftop plus
+  :data:`CRUISE_CLEARANCE_M`. A zone's band is never entered: an altitude inside the band of
+  a zone that a flown segment crosses is refused
   (:func:`~skyroute.io.bluesky_checks.check_zone_bands`), never climbed over.
 * **Positions at distance scale.** A plan made at ``distance_scale`` s flies segments s times
   longer than the map's; the stations are placed at s times their offset from the network's
@@ -31,10 +32,10 @@ What the scenario says, and why
   (:func:`tas_to_cas`). BlueSky then finds the heading (crab angle) and the resulting ground
   speed itself, from its own wind field and geodesy.
 * **Fly-through stations.** skyroute's model turns on the spot at a station it flies through
-  (no turn time). By default the scenario does the same: passing the station, the drone is set
-  on the next leg's heading and speed (``AT wp DO MOVE``). With ``bank_deg`` the drone instead
-  flies BlueSky's own banked turn at that bank limit (``BANK``) and changes speed at its
-  acceleration limit, which shows what a real turn costs.
+  (no turn time). BlueSky's autopilot flies the turn: a fly-over waypoint, slowing down before
+  a sharp turn to a turn speed suited to a multirotor at the bank limit (``bank_deg``,
+  default :data:`~skyroute.io.bluesky_profile.DEFAULT_BANK_DEG`), and accelerating to the
+  next leg's speed as it passes the station.
 * **Wind**: one uniform field (``WIND`` at the network centre, direction it blows from, knots),
   replaced at every change of a wind series (``DEL WIND`` then ``WIND``); skyroute prices a leg
   with the wind at its departure, BlueSky flies it in the wind of the moment.
@@ -42,8 +43,8 @@ What the scenario says, and why
   ``M200`` for the m200v2, ``M100`` for the m100; a leg faster than its speed limit is
   refused), else BlueSky's OpenAP rotorcraft ``M600`` (DJI Matrice 600, 18 m/s) or ``AMZN``
   (44 m/s), the first of ``ROTOR_TYPES`` whose speed limit covers the fastest leg's
-  airspeed. BlueSky's rotorcraft kinematics use only the type's speed envelope, a
-  vertical-speed limit and a fixed 3.5 m/s^2 acceleration.
+  airspeed. BlueSky's rotorcraft kinematics use only the type's speed envelope, its
+  vertical-speed limits and a fixed 3.5 m/s^2 acceleration.
 * **Conflict detection**: state-based, with the protected zone of :data:`SEPARATION_M`
   horizontally and :data:`VERTICAL_SEPARATION_M` vertically (``ZONER``, ``ZONEDH``) and a short
   look-ahead, so BlueSky reports losses of separation between drones.
@@ -63,10 +64,12 @@ import numpy as np
 
 from skyroute.errors import ValidationError
 from skyroute.io.bluesky_checks import check_zone_bands, pick_type
+from skyroute.io.bluesky_profile import DEFAULT_BANK_DEG
+from skyroute.io.bluesky_render import LOOKAHEAD_S, render
 from skyroute.io.plans_json import plan_number, plan_runs
 from skyroute.model.atmosphere import isa_pressure_density, tas_to_cas
 from skyroute.model.network import Network
-from skyroute.model.wind import ConstantWind, Wind, WindSeries, relative_wind_deg, wind_vector
+from skyroute.model.wind import Wind, relative_wind_deg, wind_vector
 
 KNOT_MPS = 1852.0 / 3600.0
 """One knot [m/s]."""
@@ -91,8 +94,6 @@ configurable.
 """
 VERTICAL_SEPARATION_M = 15.0
 """Vertical separation minimum between small drones [m] (about 50 ft); configurable."""
-LOOKAHEAD_S = 10.0
-"""Conflict-detection look-ahead given to BlueSky [s] (losses of separation do not depend on it)."""
 
 @dataclass(frozen=True, slots=True)
 class ExportSettings:
@@ -111,8 +112,9 @@ class ExportSettings:
     separation_m, vertical_separation_m
         Protected zone of the conflict detection [m].
     bank_deg
-        ``None``: pivot at fly-through stations like skyroute's model; else fly BlueSky's
-        banked turns at this bank limit [deg].
+        Bank limit of the turns at fly-through stations [deg]; ``None``:
+        :data:`~skyroute.io.bluesky_profile.DEFAULT_BANK_DEG`. It sets the turn speed
+        (:func:`~skyroute.io.bluesky_profile.turn_airspeed_mps`) and BlueSky's ``BANK``.
     drone
         Catalogue name of the drone the plans were made for (None: unknown).
     """
@@ -136,6 +138,11 @@ class ExportSettings:
                 f"aircraft_type: got {self.aircraft_type!r}, expected a BlueSky type code "
                 "such as M600"
             )
+
+    @property
+    def bank(self) -> float:
+        """The bank limit flown [deg]."""
+        return DEFAULT_BANK_DEG if self.bank_deg is None else self.bank_deg
 
 
 def check_cruise_altitude(altitude_m: float, roof_m: float) -> None:
@@ -163,11 +170,14 @@ class Waypoint:
         Station id.
     lat, lon
         Position at the plan's distance scale [deg].
+    roof_m
+        Rooftop altitude of the station [m].
     """
 
     station: str
     lat: float
     lon: float
+    roof_m: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -188,6 +198,12 @@ class AirLeg:
         The same as calibrated airspeed at cruise altitude [kt].
     heading_deg
         Heading of the air vector, clockwise from north [deg].
+    track_rad
+        Direction of the leg over the ground, counter-clockwise from east [rad].
+    cruise_altitude_m
+        Altitude the leg is flown at [m] (:func:`leg_cruise_altitude_m`).
+    ground_mps
+        Planned ground speed ``length / duration`` [m/s].
     """
 
     origin: str
@@ -198,6 +214,9 @@ class AirLeg:
     tas_mps: float
     cas_kt: float
     heading_deg: float
+    track_rad: float = 0.0
+    cruise_altitude_m: float = 0.0
+    ground_mps: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -216,6 +235,8 @@ class Airborne:
         Stations passed, first = take-off station.
     legs
         ``len(waypoints) - 1`` legs.
+    wind_mps, wind_from_deg
+        The wind at take-off [m/s, deg] (the hover and the turn speeds are set for it).
     """
 
     callsign: str
@@ -224,6 +245,8 @@ class Airborne:
     run: int
     waypoints: tuple[Waypoint, ...]
     legs: tuple[AirLeg, ...]
+    wind_mps: float = 0.0
+    wind_from_deg: float = 0.0
 
     def waypoint_name(self, k: int) -> str:
         """BlueSky's name of route waypoint ``k`` (1 = the first after take-off)."""
@@ -236,7 +259,7 @@ class Airborne:
             "planner": self.planner,
             "request": self.request,
             "run": self.run,
-            "waypoints": [[w.station, w.lat, w.lon] for w in self.waypoints],
+            "waypoints": [[w.station, w.lat, w.lon, w.roof_m] for w in self.waypoints],
             "legs": [
                 {
                     "from": leg.origin,
@@ -247,6 +270,8 @@ class Airborne:
                     "tas_mps": leg.tas_mps,
                     "cas_kt": leg.cas_kt,
                     "heading_deg": leg.heading_deg,
+                    "cruise_altitude_m": leg.cruise_altitude_m,
+                    "ground_mps": leg.ground_mps,
                 }
                 for leg in self.legs
             ],
@@ -306,26 +331,22 @@ def _scaled_positions(network: Network) -> tuple[np.ndarray, np.ndarray]:
     return lat, lon
 
 
-def _fmt_time(t_s: float) -> str:
-    t = max(t_s, 0.0)
-    hours = int(t // 3600)
-    minutes = int((t - 3600 * hours) // 60)
-    seconds = t - 3600 * hours - 60 * minutes
-    return f"{hours:02d}:{minutes:02d}:{seconds:05.2f}"
+def _waypoint(network: Network, i: int, lat: np.ndarray, lon: np.ndarray) -> Waypoint:
+    return Waypoint(network.ids[i], float(lat[i]), float(lon[i]), float(network.altitude_m[i]))
 
 
-def _wind_changes(wind: Wind, start_s: float, end_s: float) -> list[tuple[float, float, float]]:
-    """``(time relative to start, speed, from)`` of the wind at the start and each change."""
-    if isinstance(wind, ConstantWind):
-        return [(0.0, wind.speed_mps, wind.from_deg)]
-    if isinstance(wind, WindSeries):
-        out = [(0.0, *wind.at(start_s))]
-        for t in wind.times_s:
-            if start_s < t <= end_s:
-                out.append((t - start_s, *wind.at(t)))
-        return out
-    speed, from_deg = wind.at(start_s)
-    return [(0.0, speed, from_deg)]
+def leg_cruise_altitude_m(network: Network, segment: int, fleet_altitude_m: float) -> float:
+    """Altitude [m] at which segment ``segment`` of ``network`` is flown in BlueSky.
+
+    The one place the export takes a leg's altitude from. Today every leg is flown at the
+    fleet's one cruise altitude ``fleet_altitude_m`` (see :func:`build_scenario`); flight
+    levels per heading sector would be chosen here, per segment (its heading is
+    ``network.segments.heading_rad[segment]``). Each leg's zones are checked at the altitude
+    returned, and a run climbs or descends at a fly-through station where the next leg's
+    altitude differs.
+    """
+    del network, segment  # one altitude for every leg until flight levels are plugged in
+    return fleet_altitude_m
 
 
 def build_scenario(
@@ -422,6 +443,8 @@ def build_scenario(
             air_e = vg * math.cos(heading) - float(we)
             air_n = vg * math.sin(heading) - float(wn)
             tas = math.hypot(air_e, air_n)
+            leg_alt = leg_cruise_altitude_m(network, k, altitude)
+            check_cruise_altitude(leg_alt, roof)
             legs.append(
                 AirLeg(
                     origin=network.ids[u],
@@ -430,18 +453,21 @@ def build_scenario(
                     arrive_s=arrive - start_s,
                     length_m=length,
                     tas_mps=tas,
-                    cas_kt=tas_to_cas(tas, altitude) / KNOT_MPS,
+                    cas_kt=tas_to_cas(tas, leg_alt) / KNOT_MPS,
                     heading_deg=math.degrees(math.atan2(air_e, air_n)) % 360.0,
+                    track_rad=heading,
+                    cruise_altitude_m=leg_alt,
+                    ground_mps=vg,
                 )
             )
             if not waypoints:
-                waypoints.append(Waypoint(network.ids[u], float(lat[u]), float(lon[u])))
+                waypoints.append(_waypoint(network, u, lat, lon))
             elif waypoints[-1].station != network.ids[u]:
                 raise ValidationError(
                     f"{leg_label} from: got {network.ids[u]!r}, expected {waypoints[-1].station!r} "
                     "(the previous flight's target)"
                 )
-            waypoints.append(Waypoint(network.ids[v], float(lat[v]), float(lon[v])))
+            waypoints.append(_waypoint(network, v, lat, lon))
         aircraft.append(
             Airborne(
                 callsign=f"SR{n + 1:06d}",
@@ -450,9 +476,16 @@ def build_scenario(
                 run=r,
                 waypoints=tuple(waypoints),
                 legs=tuple(legs),
+                wind_mps=float(wind.at(legs[0].depart_s + start_s)[0]),
+                wind_from_deg=float(wind.at(legs[0].depart_s + start_s)[1]),
             )
         )
-    check_zone_bands(network, {(a.origin, a.target) for c in aircraft for a in c.legs}, altitude)
+    by_altitude: dict[float, set[tuple[str, str]]] = {}
+    for c in aircraft:
+        for a in c.legs:
+            by_altitude.setdefault(a.cruise_altitude_m, set()).add((a.origin, a.target))
+    for leg_alt, flown in sorted(by_altitude.items()):
+        check_zone_bands(network, flown, leg_alt)
     fastest = max(leg.tas_mps for a in aircraft for leg in a.legs)
     actype = pick_type(settings.aircraft_type, settings.drone, fastest)
     scenario = Scenario(
@@ -463,7 +496,7 @@ def build_scenario(
         aircraft_type=actype,
         settings=settings,
     )
-    text = _render(scenario, network, wind)
+    text = render(scenario, network, wind)
     return Scenario(
         text=text,
         aircraft=scenario.aircraft,
@@ -472,72 +505,3 @@ def build_scenario(
         aircraft_type=actype,
         settings=settings,
     )
-
-
-def _render(scenario: Scenario, network: Network, wind: Wind) -> str:
-    s = scenario.settings
-    alt_ft = scenario.cruise_altitude_m / FOOT_M
-    centre_lat = float(network.projection.lat0)
-    centre_lon = float(network.projection.lon0)
-    lines = [
-        "# BlueSky scenario written by skyroute",
-        f"# network {network.name}, distance scale {network.distance_scale:g}; "
-        f"{len(scenario.aircraft)} airborne runs",
-        f"# time 00:00:00 = skyroute t = {scenario.start_s:.3f} s; cruise altitude "
-        f"{scenario.cruise_altitude_m:.1f} m; type {scenario.aircraft_type}",
-        f"# protected zone {s.separation_m:g} m / {s.vertical_separation_m:g} m; fly-through "
-        + ("turns: pivot" if s.bank_deg is None else f"turns: banked at {s.bank_deg:g} deg"),
-    ]
-    timed: list[tuple[float, int, str]] = []
-
-    def at(t: float, text: str) -> None:
-        timed.append((t, len(timed), text))
-
-    at(0.0, "CASMACHTHR 0")
-    at(0.0, "CDMETHOD STATEBASED")
-    at(0.0, f"ZONER {s.separation_m / NM_M:.6f}")
-    at(0.0, f"ZONEDH {s.vertical_separation_m / FOOT_M:.3f}")
-    at(0.0, f"DTLOOK {LOOKAHEAD_S:g}")
-    for t, speed, from_deg in _wind_changes(
-        wind, scenario.start_s, scenario.start_s + scenario.end_s
-    ):
-        if t > 0.0:
-            at(t, "DEL WIND")
-        if speed > 0.0:
-            where = f"{centre_lat:.7f},{centre_lon:.7f}"
-            at(t, f"WIND {where},{from_deg % 360.0:.3f},{speed / KNOT_MPS:.4f}")
-    for a in scenario.aircraft:
-        cs = a.callsign
-        first = a.legs[0]
-        t0 = first.depart_s
-        w0 = a.waypoints[0]
-        route = " ".join(w.station for w in a.waypoints)
-        lines_for = [
-            f"CRE {cs},{scenario.aircraft_type},{w0.lat:.7f},{w0.lon:.7f},{first.heading_deg:.3f},"
-            f"{alt_ft:.2f},{first.cas_kt:.4f}",
-        ]
-        if s.bank_deg is not None:
-            lines_for.append(f"BANK {cs},{s.bank_deg:g}")
-        lines_for.append(f"ADDWPT {cs},FLYOVER")
-        for w in a.waypoints[1:]:
-            lines_for.append(f"ADDWPT {cs},{w.lat:.7f},{w.lon:.7f}")
-        last = len(a.waypoints) - 1
-        for k in range(1, last):
-            nxt = a.legs[k]
-            w = a.waypoints[k]
-            if s.bank_deg is None:
-                action = (
-                    f"MOVE {cs},{w.lat:.7f},{w.lon:.7f},{alt_ft:.2f},{nxt.heading_deg:.3f},"
-                    f"{nxt.cas_kt:.4f}"
-                )
-            else:
-                action = f"SPD {cs},{nxt.cas_kt:.4f}"
-            lines_for.append(f"{cs} AT {a.waypoint_name(k)} DO {action}")
-        lines_for.append(f"{cs} AT {a.waypoint_name(last)} DO DEL {cs}")
-        at(t0, f"# {cs}: {a.planner} request {a.request} run {a.run}: {route}")
-        for text in lines_for:
-            at(t0, text)
-    timed.sort(key=lambda item: (item[0], item[1]))
-    for t, _, text in timed:
-        lines.append(text if text.startswith("#") else f"{_fmt_time(t)}>{text}")
-    return "\n".join(lines) + "\n"

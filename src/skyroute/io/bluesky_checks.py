@@ -23,6 +23,23 @@ Matrice 200 and 100 in BlueSky's OpenAP rotorcraft data, ``performance/OpenAP/ro
 aircraft.json``; checked against the installed package by the tests)."""
 
 
+VERTICAL_SPEEDS: Mapping[str, tuple[float, float]] = {
+    "M200": (5.0, 3.0),
+    "M100": (5.0, 4.0),
+    "M600": (5.0, 5.0),
+    "AMZN": (8.0, 8.0),
+}
+"""Climb and descent speed limits [m/s] of BlueSky's rotorcraft types (``vs_max`` and
+``-vs_min`` of ``performance/OpenAP/rotor/aircraft.json``; checked by the tests)."""
+DEFAULT_VERTICAL_SPEEDS = (5.0, 5.0)
+"""BlueSky's climb and descent limits [m/s] of a rotorcraft whose data give none."""
+
+
+def vertical_limits(aircraft_type: str) -> tuple[float, float]:
+    """Climb and descent speed limits [m/s] of a BlueSky type (both positive)."""
+    return VERTICAL_SPEEDS.get(aircraft_type.upper(), DEFAULT_VERTICAL_SPEEDS)
+
+
 def pick_type(aircraft_type: str | None, drone: str | None, fastest_mps: float) -> str:
     """The BlueSky type flown: the one asked for, the drone's own, else the first fast enough.
 

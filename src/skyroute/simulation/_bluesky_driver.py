@@ -5,10 +5,14 @@
 loads the scenario (``IC``) and steps it in fast time from Python until every scheduled
 command has run and no aircraft is left. It writes to ``OUT.json``:
 
-* for every aircraft of the manifest, its creation time and the time it crossed each of its
-  waypoints: the instant its along-track position relative to the waypoint changes sign, the
-  waypoint's plane across the inbound leg, interpolated linearly between steps; with the
-  cross-track distance there;
+* for every aircraft of the manifest, its creation time, when it reached its first cruise
+  altitude (the end of its vertical take-off), the time it crossed each of its waypoints (the
+  instant its along-track position relative to the waypoint changes sign, the waypoint's
+  plane across the inbound leg, interpolated linearly between steps; with the cross-track
+  distance there), its deletion (once landed), its first and last samples ``[t, lat, lon, alt, ground
+  speed]``; the lengths of its legs
+  in BlueSky's own geodesy (``bluesky.tools.geo.qdrdist``), and the largest horizontal
+  distance from its pad while it climbed;
 * every loss of separation BlueSky's conflict detection reported (pair, start, end, closest
   horizontal distance seen);
 * command errors BlueSky echoed.
@@ -37,12 +41,17 @@ EARTH_RADIUS_M = 6371008.8
 class _Track:
     """Waypoint crossings of one aircraft."""
 
-    def __init__(self, waypoints: list[list[Any]]) -> None:
+    def __init__(self, waypoints: list[list[Any]], cruise_m: float) -> None:
         self.lat = np.array([float(w[1]) for w in waypoints])
         self.lon = np.array([float(w[2]) for w in waypoints])
+        self.cruise_m = cruise_m
         self.next = 1
         self.created_s = math.nan
         self.deleted_s = math.nan
+        self.cruise_s = math.nan
+        self.climb_drift_m = 0.0
+        self.last: list[float] = []
+        self.first: list[float] = []
         self.crossings: list[list[float]] = []
         self.prev: tuple[float, float, float] | None = None  # (t, along, cross)
 
@@ -58,8 +67,19 @@ class _Track:
         dy = math.radians(lat - lat_k) * EARTH_RADIUS_M
         return dx * ux + dy * uy, -dx * uy + dy * ux
 
-    def observe(self, t: float, lat: float, lon: float) -> None:
-        """Take one position sample at time ``t`` [s]; record any waypoint crossed since."""
+    def observe(self, t: float, lat: float, lon: float, alt: float, gs: float) -> None:
+        """Take one sample at time ``t`` [s] (position, altitude [m], ground speed [m/s]);
+        record the end of the climb and any waypoint crossed since."""
+        self.last = [t, lat, lon, alt, gs]
+        if not self.first:
+            self.first = [t, lat, lon, alt, gs]
+        if math.isnan(self.cruise_s):
+            dy = math.radians(lat - self.lat[0]) * EARTH_RADIUS_M
+            dx = math.radians(lon - self.lon[0]) * math.cos(math.radians(lat)) * EARTH_RADIUS_M
+            self.climb_drift_m = max(self.climb_drift_m, math.hypot(dx, dy))
+            if alt >= self.cruise_m - 0.01:
+                self.cruise_s = t
+            return
         while self.next < len(self.lat):
             along, cross = self._offsets(self.next, lat, lon)
             if along < 0.0:
@@ -95,7 +115,12 @@ def run(scenario: Path, manifest: dict[str, Any], workdir: Path, dt: float) -> d
     bs.scr.echo = echo
     simtime.setdt(dt)
     bs.stack.stack(f"IC {scenario.resolve()}")
-    tracks = {a["callsign"]: _Track(a["waypoints"]) for a in manifest["aircraft"]}
+    from bluesky.tools.geo import qdrdist
+
+    tracks = {
+        a["callsign"]: _Track(a["waypoints"], float(a["legs"][0]["cruise_altitude_m"]))
+        for a in manifest["aircraft"]
+    }
     end_s = max((a["legs"][-1]["arrive_s"] for a in manifest["aircraft"]), default=0.0)
     horizon = end_s * 1.2 + 600.0
     los_open: dict[frozenset[str], dict[str, Any]] = {}
@@ -137,10 +162,12 @@ def run(scenario: Path, manifest: dict[str, Any], workdir: Path, dt: float) -> d
         present = now
         lat = bs.traf.lat
         lon = bs.traf.lon
+        alt = bs.traf.alt
+        gs = bs.traf.gs
         for i, cs in enumerate(ids):
             track = tracks.get(cs)
             if track is not None:
-                track.observe(t, float(lat[i]), float(lon[i]))
+                track.observe(t, float(lat[i]), float(lon[i]), float(alt[i]), float(gs[i]))
         pairs = {frozenset(p) for p in bs.traf.cd.lospairs_unique}
         index = {cs: i for i, cs in enumerate(ids)}
         for pair in pairs:
@@ -178,6 +205,14 @@ def run(scenario: Path, manifest: dict[str, Any], workdir: Path, dt: float) -> d
                 "created_s": tr.created_s,
                 "deleted_s": tr.deleted_s,
                 "crossings": tr.crossings,
+                "cruise_s": tr.cruise_s,
+                "climb_drift_m": tr.climb_drift_m,
+                "first": tr.first,
+                "last": tr.last,
+                "leg_dist_m": [
+                    float(qdrdist(tr.lat[k - 1], tr.lon[k - 1], tr.lat[k], tr.lon[k])[1]) * 1852.0
+                    for k in range(1, len(tr.lat))
+                ],
             }
             for cs, tr in tracks.items()
         },

@@ -4,8 +4,14 @@
 (:func:`skyroute.io.bluesky.build_scenario`), flies it in a separate BlueSky process in fast
 time (:mod:`skyroute.simulation._bluesky_driver`), and reads back when each aircraft passed each
 waypoint and which pairs lost separation. Each leg's BlueSky duration (its waypoint passage
-minus the previous one, or minus the aircraft's creation for a run's first leg) is compared
-with the planned one; the relative error is ``(BlueSky - skyroute) / skyroute``.
+minus the previous one, or minus the end of the vertical take-off for a run's first leg) is
+compared with the planned one; the relative error is ``(BlueSky - skyroute) / skyroute``.
+What BlueSky flies that skyroute's times leave out is given per leg, so the error can be
+split by cause (:func:`causes`): the leg's length in BlueSky's geodesy against the plan's
+(``geodesy``), and the time the speed changes at BlueSky's rotorcraft acceleration cost
+(``speed_change_s``: from standstill after a take-off, down to a turn speed and back at a
+fly-through station, down to the approach speed before a landing). The vertical phases
+(``RunCheck``) are compared with the drone model's take-off and landing durations.
 
 Requires the ``bluesky-simulator`` package (``pip install 'skyroute[bluesky]'``).
 """
@@ -28,9 +34,15 @@ import numpy as np
 
 from skyroute.errors import SkyrouteError, ValidationError
 from skyroute.io.bluesky import Airborne, ExportSettings, Scenario, build_scenario
+from skyroute.io.bluesky_checks import vertical_limits
+from skyroute.io.bluesky_profile import speed_change_time_s
+from skyroute.io.bluesky_render import leg_speeds, turn_deg
+from skyroute.model.drones import TAKEOFF_LANDING_HOVER_S
 from skyroute.model.network import Network
 from skyroute.model.wind import Wind
 
+EARTH_RADIUS_M = 6371008.8
+"""Mean Earth radius [m] (offsets of a landing from its station)."""
 DEFAULT_DT_S = 0.05
 """BlueSky time step [s] (its own default)."""
 
@@ -77,6 +89,13 @@ class LegCheck:
         Arrival at ``target``, relative to the scenario start [s].
     cross_track_m
         Distance from the station when BlueSky's aircraft crossed its plane [m].
+    takes_off, after_turn
+        The leg starts with a take-off / at a fly-through station (its turn ``turn_deg``
+        [deg], 0 after a take-off).
+    geodesy
+        ``(BlueSky's length - planned length) / planned length`` of the leg.
+    speed_change_s
+        Time [s] the leg's speed changes at BlueSky's acceleration add to it.
     """
 
     planner: str
@@ -89,11 +108,57 @@ class LegCheck:
     planned_arrival_s: float
     flown_arrival_s: float
     cross_track_m: float
+    takes_off: bool = False
+    after_turn: bool = False
+    turn_deg: float = 0.0
+    geodesy: float = 0.0
+    speed_change_s: float = 0.0
 
     @property
     def relative_error(self) -> float:
         """``(flown - planned) / planned`` (NaN if not flown)."""
         return (self.flown_s - self.planned_s) / self.planned_s
+
+    @property
+    def residual_error(self) -> float:
+        """The relative error less the leg's geodesy and speed changes."""
+        expected = self.planned_s * (1.0 + self.geodesy) + self.speed_change_s
+        return (self.flown_s - expected) / self.planned_s
+
+
+@dataclass(frozen=True, slots=True)
+class RunCheck:
+    """The vertical phases of one airborne run in BlueSky.
+
+    Attributes
+    ----------
+    callsign, planner, request
+        The aircraft and whose plan it flies.
+    takeoff_s, landing_s
+        Flown: creation to cruise altitude; passage of the last station to deletion on its
+        rooftop (stop and descent) [s] (NaN if not flown).
+    takeoff_model_s, landing_model_s
+        The same from the drone model: :data:`~skyroute.model.drones.TAKEOFF_LANDING_HOVER_S`,
+        longer where the BlueSky type's vertical-speed limit does not allow it [s].
+    climb_drift_m
+        Largest horizontal distance from the pad during the climb [m].
+    landing_offset_m
+        Horizontal distance from the last station when deleted on its rooftop [m].
+    landed_altitude_m, roof_m
+        Altitude of its last position, and the rooftop's [m].
+    """
+
+    callsign: str
+    planner: str
+    request: str
+    takeoff_s: float
+    landing_s: float
+    takeoff_model_s: float
+    landing_model_s: float
+    climb_drift_m: float
+    landing_offset_m: float
+    landed_altitude_m: float
+    roof_m: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -142,6 +207,8 @@ class PlannerCheck:
         Delivered plans flown.
     log
         BlueSky run log (steps, wall time, version, command errors).
+    runs
+        The vertical phases of each airborne run.
     """
 
     planner: str
@@ -150,6 +217,7 @@ class PlannerCheck:
     losses: tuple[LossOfSeparation, ...]
     deliveries: int
     log: dict[str, Any]
+    runs: tuple[RunCheck, ...] = ()
 
 
 def error_stats(legs: Sequence[LegCheck]) -> dict[str, float]:
@@ -167,6 +235,62 @@ def error_stats(legs: Sequence[LegCheck]) -> dict[str, float]:
         "median_abs": float(np.median(a)),
         "p95_abs": float(np.percentile(a, 95)),
         "max_abs": float(a.max()),
+    }
+
+
+def causes(legs: Sequence[LegCheck], tolerance: float = 0.02) -> dict[str, dict[str, float]]:
+    """The legs' relative errors split by cause, for first legs (after a take-off) and for
+    legs after a fly-through station: per class the legs flown, the mean error, its mean
+    geodesy share, its mean speed-change share (``speed_change_s / planned_s``), the mean
+    and largest absolute residual (what is left), and how many legs are over
+    ``tolerance``, in all and once geodesy and speed changes are taken out."""
+    out: dict[str, dict[str, float]] = {}
+    for name, pick in (("first", True), ("after_turn", False)):
+        chosen = [leg for leg in legs if leg.takes_off == pick and math.isfinite(leg.flown_s)]
+        if not chosen:
+            continue
+        err = np.array([leg.relative_error for leg in chosen])
+        geo = np.array([leg.geodesy for leg in chosen])
+        spd = np.array([leg.speed_change_s / leg.planned_s for leg in chosen])
+        res = np.array([leg.residual_error for leg in chosen])
+        out[name] = {
+            "legs": float(len(chosen)),
+            "mean": float(err.mean()),
+            "max_abs": float(np.abs(err).max()),
+            "geodesy": float(geo.mean()),
+            "speed_change": float(spd.mean()),
+            "residual_mean_abs": float(np.abs(res).mean()),
+            "residual_max_abs": float(np.abs(res).max()),
+            "over": float(np.sum(np.abs(err) > tolerance)),
+            "residual_over": float(np.sum(np.abs(res) > tolerance)),
+        }
+    return out
+
+
+def vertical_stats(runs: Sequence[RunCheck]) -> dict[str, float]:
+    """Means of the flown and modelled vertical phases [s], how many runs landed (deleted on
+    their rooftop) and the largest landing offset and climb drift [m]; empty if none."""
+    if not runs:
+        return {}
+    landed = [r for r in runs if math.isfinite(r.landing_s)]
+    lift = [r for r in runs if math.isfinite(r.takeoff_s)]
+
+    def mean(values: list[float]) -> float:
+        return float(np.mean(values)) if values else math.nan
+
+    return {
+        "runs": float(len(runs)),
+        "landed": float(len(landed)),
+        "takeoff_mean_s": mean([r.takeoff_s for r in lift]),
+        "takeoff_model_mean_s": mean([r.takeoff_model_s for r in lift]),
+        "takeoff_max_excess_s": max((r.takeoff_s - r.takeoff_model_s for r in lift),
+                                    default=math.nan),
+        "landing_mean_s": mean([r.landing_s for r in landed]),
+        "landing_model_mean_s": mean([r.landing_model_s for r in landed]),
+        "landing_max_excess_s": max((r.landing_s - r.landing_model_s for r in landed),
+                                    default=math.nan),
+        "landing_offset_max_m": max((r.landing_offset_m for r in landed), default=math.nan),
+        "climb_drift_max_m": max((r.climb_drift_m for r in lift), default=math.nan),
     }
 
 
@@ -240,14 +364,21 @@ def compare(
     """Planned vs flown legs, and losses of separation within each planner's fleet."""
     legs: list[LegCheck] = []
     flown = log["aircraft"]
+    bank = scenario.settings.bank
     for a in scenario.aircraft:
         rec = flown.get(a.callsign, {})
         crossings = {int(k): (t, x) for k, t, x in rec.get("crossings", [])}
-        times = [float(rec.get("created_s", math.nan))]
+        times = [float(rec.get("cruise_s", math.nan))]
         for k in range(1, len(a.waypoints)):
             times.append(crossings.get(k, (math.nan, math.nan))[0])
+        dist = rec.get("leg_dist_m") or [math.nan] * len(a.legs)
+        speeds = leg_speeds(a, bank)
         for k, leg in enumerate(a.legs):
             start, end = times[k], times[k + 1]
+            v0, v1 = speeds[k]
+            shift = leg.tas_mps - leg.ground_mps  # airspeed above ground speed (headwind)
+            change = speed_change_time_s(leg.ground_mps, max(v0 - shift, 0.0) if k else 0.0)
+            change += speed_change_time_s(leg.ground_mps, max(v1 - shift, 0.0))
             legs.append(
                 LegCheck(
                     planner=a.planner,
@@ -260,6 +391,13 @@ def compare(
                     planned_arrival_s=leg.arrive_s,
                     flown_arrival_s=end,
                     cross_track_m=crossings.get(k + 1, (math.nan, math.nan))[1],
+                    takes_off=k == 0,
+                    after_turn=k > 0,
+                    turn_deg=(
+                        turn_deg(a.legs[k - 1].track_rad, leg.track_rad) if k else 0.0
+                    ),
+                    geodesy=float(dist[k]) / leg.length_m - 1.0,
+                    speed_change_s=change,
                 )
             )
     owner = {a.callsign: a for a in scenario.aircraft}
@@ -281,6 +419,44 @@ def compare(
             )
         )
     return legs, losses
+
+
+def run_checks(scenario: Scenario, log: Mapping[str, Any]) -> list[RunCheck]:
+    """The vertical phases of every airborne run, flown and as the drone model has them."""
+    out = []
+    up, down = vertical_limits(scenario.aircraft_type)
+    t_model = TAKEOFF_LANDING_HOVER_S
+    for a in scenario.aircraft:
+        rec = log["aircraft"].get(a.callsign, {})
+        first, last = a.waypoints[0], a.waypoints[-1]
+        climb = a.legs[0].cruise_altitude_m - first.roof_m
+        descent = a.legs[-1].cruise_altitude_m - last.roof_m
+        crossings = {int(k): t for k, t, _ in rec.get("crossings", [])}
+        passed = crossings.get(len(a.waypoints) - 1, math.nan)
+        end = rec.get("last") or [math.nan] * 4
+        offset = math.nan
+        if math.isfinite(end[1]):
+            dy = math.radians(end[1] - last.lat) * EARTH_RADIUS_M
+            dx = math.radians(end[2] - last.lon) * math.cos(math.radians(last.lat)) * EARTH_RADIUS_M
+            offset = math.hypot(dx, dy)
+        out.append(
+            RunCheck(
+                callsign=a.callsign,
+                planner=a.planner,
+                request=a.request,
+                takeoff_s=float(rec.get("cruise_s", math.nan)) - float(
+                    rec.get("created_s", math.nan)
+                ),
+                landing_s=float(rec.get("deleted_s", math.nan)) - passed,
+                takeoff_model_s=max(t_model, climb / up),
+                landing_model_s=max(t_model, descent / down),
+                climb_drift_m=float(rec.get("climb_drift_m", math.nan)),
+                landing_offset_m=offset,
+                landed_altitude_m=float(end[3]),
+                roof_m=last.roof_m,
+            )
+        )
+    return out
 
 
 def crosscheck(
@@ -305,6 +481,7 @@ def crosscheck(
     scenario = build_scenario(delivered, network, wind, settings)
     log = run_bluesky(scenario, workdir, dt_s)
     legs, losses = compare(scenario, log)
+    vertical = run_checks(scenario, log)
     meta = {k: v for k, v in log.items() if k not in ("aircraft", "los")}
     out = []
     for name in dict.fromkeys(str(p.get("planner")) for p in delivered):
@@ -316,6 +493,7 @@ def crosscheck(
                 tuple(x for x in losses if x.planner == name),
                 sum(1 for p in delivered if p.get("planner") == name),
                 meta,
+                tuple(r for r in vertical if r.planner == name),
             )
         )
     return out
