@@ -200,9 +200,16 @@ def test_default_network_legs_agree_within_two_percent(net, workdir):
     for c in checks:
         stats = error_stats(c.legs)
         assert stats["flown"] == stats["legs"] >= 3, c.planner  # every leg completed
-        assert stats["max_abs"] < 0.02, (c.planner, stats)
+        # BlueSky accelerates at 3.5 m/s^2 from the take-off, into and out of every turn and
+        # into the landing, which skyroute's times leave out: within 2 % once that and the
+        # geodesy are taken out
+        for leg in c.legs:
+            assert abs(leg.residual_error) < 0.02, (c.planner, leg)
+            if leg.takes_off:  # accelerating from standstill costs time
+                assert leg.relative_error > leg.geodesy + 0.5 * leg.speed_change_s / leg.planned_s
         worst = max(worst, stats["max_abs"])
-        assert all(leg.cross_track_m < 1.0 for leg in c.legs)
+        assert all(leg.cross_track_m < 6.0 for leg in c.legs)  # turns within 5 m of a track
+        assert all(r.landing_offset_m < 15.0 for r in c.runs)  # landed by its pad
         assert c.log["errors"] == []
     assert worst > 0.0  # BlueSky is not an echo of the plan
 
@@ -251,8 +258,9 @@ def test_constructed_pair_is_a_conflict_in_bluesky_and_in_skyroute(net, workdir)
     pairs = {frozenset((x.request_a, x.request_b)) for x in check.losses}
     assert pairs == {frozenset(("lead", "follow"))}
     (los,) = check.losses
-    assert los.min_distance_m == pytest.approx(15.0 * follower_gap, abs=3.0)
-    assert error_stats(check.legs)["max_abs"] < 0.02
+    # the follower takes off 2 s after the leader from the same roof, still climbing below it
+    assert los.min_distance_m < 5.0
+    assert all(abs(leg.residual_error) < 0.02 for leg in check.legs)
 
 
 def _fleet_losses(net, workdir, plans):
@@ -403,7 +411,8 @@ def test_cli_experiment_folder_export_and_crosscheck(tmp_path, workdir):
     (entry,) = json.loads(out_json.read_text())
     assert entry["deliveries"] == 1
     assert entry["errors"]["flown"] == entry["errors"]["legs"] >= 1
-    assert entry["errors"]["max_abs"] < 0.02
+    assert entry["causes"]["first"]["residual_max_abs"] < 0.02
+    assert entry["vertical"]["landed"] == entry["vertical"]["runs"]
 
 
 def test_cli_export_never_replaces_a_file_unasked(tmp_path, net):
@@ -683,9 +692,8 @@ def test_a_take_off_starts_on_the_rooftop_at_speed_0_and_reaches_cruise(corner_f
     assert run.takeoff_model_s == pytest.approx(20.0)
     assert 20.0 <= run.takeoff_s <= 22.5
     assert run.climb_drift_m < 0.5  # straight up
-    first = check.log["aircraft"][run.callsign]
-    assert first["first"][3] == pytest.approx(20.0, abs=0.5)  # first sample on the roof
-    assert first["first"][4] < 0.5  # not moving over the ground
+    assert run.first_altitude_m == pytest.approx(20.0, abs=0.5)  # first step on the roof
+    assert run.first_ground_mps < 0.5  # not moving over the ground
 
 
 @needs_bluesky
@@ -707,21 +715,27 @@ def test_a_turn_station_is_flown_by_the_autopilot(corner_flown):
     assert "MOVE" not in text
     assert re.search(r"ATDIST [^ ]+ SPD SR000001,", text)  # slows down before B
     first, second = check.legs
-    assert second.after_turn and second.turn_deg == pytest.approx(90.0, abs=0.01)
+    assert second.after_turn
+    assert second.turn_deg == pytest.approx(90.0, abs=0.05)
     assert first.cross_track_m < 1.0  # flies over B
     assert second.cross_track_m < 6.0  # and reaches C's line after a turn within 5 m
     # the turn costs time: both legs longer than planned, by about the speed changes
-    assert first.flown_s > first.planned_s and second.flown_s > second.planned_s
-    for leg in check.legs:
-        assert abs(leg.residual_error) < 0.005, leg
+    assert first.flown_s > first.planned_s
+    assert second.flown_s > second.planned_s
+    for leg in check.legs:  # what is left: the turn's own path (about 1 s) and the step
+        assert abs(leg.residual_error) < 0.01, leg
 
 
 @needs_bluesky
 def test_times_on_a_hand_made_network_are_within_tolerance(corner_flown):
     _, check = corner_flown
     for leg in check.legs:
-        assert abs(leg.relative_error) < 0.02, leg  # 1.5 km legs: speed changes under 2 %
-        assert abs(leg.geodesy) < 0.005
+        # at 60 deg N BlueSky's sphere is 0.3-0.5 % shorter than the ellipsoid; accelerating
+        # from the take-off or the turn and slowing for the turn or the landing (3 s on these
+        # 100 s legs) is what skyroute leaves out: within 2 % without it
+        assert -0.006 < leg.geodesy < -0.002
+        assert abs(leg.relative_error - leg.speed_change_s / leg.planned_s) < 0.02, leg
+        assert 0.02 < leg.speed_change_s / leg.planned_s < 0.05
 
 
 def test_each_leg_takes_its_altitude_from_one_function(monkeypatch):

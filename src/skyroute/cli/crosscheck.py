@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -82,9 +83,8 @@ def crosscheck_bluesky(
     and never count against each other.
     """
     from skyroute.io.files import atomic_write_text
-    from skyroute.simulation.crosscheck import causes, vertical_stats
+    from skyroute.simulation.crosscheck import causes, error_stats, vertical_stats
     from skyroute.simulation.crosscheck import crosscheck as run_check
-    from skyroute.simulation.crosscheck import error_stats
 
     output_file(json_out, overwrite, "--json", (".json",))
     is_dir = source.is_dir()
@@ -178,6 +178,7 @@ def crosscheck_bluesky(
                 "errors": stats,
                 "causes": split,
                 "vertical": vertical,
+                "runs": [dataclasses.asdict(r) for r in check.runs],
                 "legs": [
                     {
                         "request": leg.request,
@@ -188,6 +189,11 @@ def crosscheck_bluesky(
                         "relative_error": (
                             leg.relative_error if math.isfinite(leg.relative_error) else None
                         ),
+                        "after_turn": leg.after_turn,
+                        "turn_deg": leg.turn_deg,
+                        "geodesy": leg.geodesy,
+                        "speed_change_s": leg.speed_change_s,
+                        "cross_track_m": leg.cross_track_m,
                     }
                     for leg in check.legs
                 ],

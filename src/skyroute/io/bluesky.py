@@ -65,7 +65,7 @@ import numpy as np
 from skyroute.errors import ValidationError
 from skyroute.io.bluesky_checks import check_zone_bands, pick_type
 from skyroute.io.bluesky_profile import DEFAULT_BANK_DEG
-from skyroute.io.bluesky_render import LOOKAHEAD_S, render
+from skyroute.io.bluesky_render import render
 from skyroute.io.plans_json import plan_number, plan_runs
 from skyroute.model.atmosphere import isa_pressure_density, tas_to_cas
 from skyroute.model.network import Network

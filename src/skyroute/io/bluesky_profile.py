@@ -24,8 +24,9 @@ commands, with the kinematic choices of a multirotor:
   :data:`TURN_OFFSET_M` from the tracks (``r (1 - cos theta) <= TURN_OFFSET_M`` with
   ``r = v^2 / (g tan bank)``; :func:`turn_airspeed_mps`), never below the wind speed plus
   :data:`MIN_TURN_MARGIN_MPS` (it must make headway in every direction), never above the
-  legs' own airspeeds, and accelerates to the next leg's speed as it passes the station.
-  Gentle turns are flown at the leg's speed.
+  legs' own airspeeds, turns at that speed, and accelerates to the next leg's speed once the
+  turn is flown, :func:`turn_exit_m` from the station (an ``ATDIST`` registered as it passes
+  the station). Gentle turns are flown at the leg's speed.
 * **Landing.** Before its last station the drone slows to the wind speed plus
   :data:`APPROACH_MARGIN_MPS` (1 m/s in calm; BlueSky's autopilot cannot fly a leg slower
   over the ground than a tailwind), and as it passes the station it stops (LNAV off, nose
@@ -49,12 +50,15 @@ DEFAULT_BANK_DEG = 25.0
 TURN_OFFSET_M = 5.0
 """Largest distance a turn at a fly-through station may stray from the station's tracks [m]
 (a quarter of the 20 m clearance kept from zones and buildings)."""
-MIN_TURN_MARGIN_MPS = 2.0
+MIN_TURN_MARGIN_MPS = 1.0
 """The turn airspeed is at least the wind speed plus this [m/s]."""
 APPROACH_MARGIN_MPS = 1.0
 """Airspeed above the wind speed at which a drone reaches its landing station [m/s]."""
 HOVER_CREEP_MPS = 0.05
 """Upwind creep of a hovering drone in a wind [m/s] (BlueSky steers by the ground track)."""
+CALM_MPS = 0.5
+"""Winds below this [m/s] are hovered in as calm (airspeed 0): BlueSky reads a speed between
+0.1 and 1 kt as a Mach number."""
 FOOT_M = 0.3048
 NM_M = 1852.0
 KNOT_MPS = NM_M / 3600.0
@@ -109,8 +113,19 @@ class Hover:
     airspeed_mps: float
 
 
+def turn_radius_m(airspeed_mps: float, bank_deg: float) -> float:
+    """Radius [m] of a level turn at ``airspeed_mps`` banked ``bank_deg``: ``v^2 / (g tan bank)``."""
+    return airspeed_mps * airspeed_mps / (G0 * math.tan(math.radians(bank_deg)))
+
+
+def turn_exit_m(airspeed_mps: float, bank_deg: float) -> float:
+    """Distance [m] from a fly-over station at which a turn of up to 180 deg at
+    ``airspeed_mps`` and ``bank_deg`` is over: twice its radius, plus 1 m."""
+    return 2.0 * turn_radius_m(airspeed_mps, bank_deg) + 1.0
+
+
 def hover(wind_speed_mps: float, wind_from_deg: float, calm_heading_deg: float) -> Hover:
     """The hover in a wind blowing from ``wind_from_deg`` (``calm_heading_deg`` in calm)."""
-    if wind_speed_mps <= 0.0:
+    if wind_speed_mps < CALM_MPS:
         return Hover(calm_heading_deg % 360.0, 0.0)
     return Hover(wind_from_deg % 360.0, wind_speed_mps + HOVER_CREEP_MPS)

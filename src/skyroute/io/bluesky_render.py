@@ -19,6 +19,7 @@ from skyroute.io.bluesky_profile import (
     decel_distance_m,
     hover,
     turn_airspeed_mps,
+    turn_exit_m,
 )
 from skyroute.model.atmosphere import tas_to_cas
 from skyroute.model.drones import TAKEOFF_LANDING_HOVER_S
@@ -26,7 +27,7 @@ from skyroute.model.network import Network
 from skyroute.model.wind import ConstantWind, Wind, WindSeries
 
 if TYPE_CHECKING:
-    from skyroute.io.bluesky import Airborne, Scenario
+    from skyroute.io.bluesky import Airborne, AirLeg, Scenario
 
 LOOKAHEAD_S = 10.0
 """Conflict-detection look-ahead given to BlueSky [s] (losses of separation do not depend on it)."""
@@ -60,6 +61,12 @@ def wind_changes(wind: Wind, start_s: float, end_s: float) -> list[tuple[float, 
 def turn_deg(track_in_rad: float, track_out_rad: float) -> float:
     """Change of ground track at a station [deg], in [0, 180]."""
     return abs(math.degrees((track_out_rad - track_in_rad + math.pi) % (2 * math.pi) - math.pi))
+
+
+def _ground(leg: AirLeg, airspeed_mps: float) -> float:
+    """Ground speed [m/s] along ``leg`` at ``airspeed_mps``, as the leg's wind shifts it (the
+    leg's airspeed less its ground speed: the headwind, less the crab's share)."""
+    return max(airspeed_mps - (leg.tas_mps - leg.ground_mps), 0.5)
 
 
 def _cas_kt(tas_mps: float, altitude_m: float) -> float:
@@ -105,6 +112,9 @@ def run_commands(a: Airborne, actype: str, bank_deg: float) -> list[str]:
         f"BANK {cs},{bank_deg:g}",
         f"ADDWPT {cs},FLYOVER",
         *(f"ADDWPT {cs},{w.lat:.7f},{w.lon:.7f}" for w in a.waypoints[1:]),
+    ]
+    # the climb, straight up: after the route's AT commands, which switch LNAV on again
+    climb_cmds = [
         f"LNAV {cs},OFF",
         f"HDG {cs},{start.heading_deg:.3f}",
         f"ALT {cs},{_ft(first.cruise_altitude_m)},{vs_up / FPM_MPS:.2f}",
@@ -115,13 +125,20 @@ def run_commands(a: Airborne, actype: str, bank_deg: float) -> list[str]:
         inbound, outbound = a.legs[k - 1], a.legs[k]
         w = a.waypoints[k]
         v_turn = speeds[k][0]
-        if v_turn < inbound.tas_mps - 0.05:
-            d_nm = decel_distance_m(inbound.tas_mps, v_turn) / NM_M
+        if v_turn < inbound.tas_mps - 0.05:  # slow down over the ground to the turn speed's
+            d_nm = decel_distance_m(inbound.ground_mps, _ground(inbound, v_turn)) / NM_M
             out.append(
                 f"{cs} ATDIST {w.lat:.7f},{w.lon:.7f},{d_nm:.6f} SPD {cs},"
                 f"{_cas_kt(v_turn, inbound.cruise_altitude_m):.4f}"
             )
-        out.append(f"{cs} AT {a.waypoint_name(k)} DO SPD {cs},{outbound.cas_kt:.4f}")
+        if v_turn < inbound.tas_mps - 0.05:  # accelerate once the turn is flown
+            exit_nm = turn_exit_m(v_turn, bank_deg) / NM_M
+            out.append(
+                f"{cs} AT {a.waypoint_name(k)} DO {cs} ATDIST {w.lat:.7f},{w.lon:.7f},"
+                f"{exit_nm:.6f} SPD {cs},{outbound.cas_kt:.4f}"
+            )
+        else:
+            out.append(f"{cs} AT {a.waypoint_name(k)} DO SPD {cs},{outbound.cas_kt:.4f}")
         if outbound.cruise_altitude_m != inbound.cruise_altitude_m:
             change = abs(outbound.cruise_altitude_m - inbound.cruise_altitude_m)
             vs = min(change / TAKEOFF_LANDING_HOVER_S, up_limit, down_limit)
@@ -134,7 +151,7 @@ def run_commands(a: Airborne, actype: str, bank_deg: float) -> list[str]:
     v_app = speeds[-1][1]
     n = len(a.waypoints) - 1
     if v_app < last.tas_mps - 0.05:
-        d_nm = decel_distance_m(last.tas_mps, v_app) / NM_M
+        d_nm = decel_distance_m(last.ground_mps, _ground(last, v_app)) / NM_M
         out.append(
             f"{cs} ATDIST {wn.lat:.7f},{wn.lon:.7f},{d_nm:.6f} SPD {cs},"
             f"{_cas_kt(v_app, last.cruise_altitude_m):.4f}"
@@ -151,7 +168,7 @@ def run_commands(a: Airborne, actype: str, bank_deg: float) -> list[str]:
         f"{cs} AT {a.waypoint_name(n)} DO {cs} ATSPD {stopped:.4f} {cs} ATALT {_ft(wn.roof_m)} "
         f"DEL {cs}",
     ]
-    return out
+    return out + climb_cmds
 
 
 def render(scenario: Scenario, network: Network, wind: Wind) -> str:

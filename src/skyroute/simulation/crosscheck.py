@@ -35,7 +35,7 @@ import numpy as np
 from skyroute.errors import SkyrouteError, ValidationError
 from skyroute.io.bluesky import Airborne, ExportSettings, Scenario, build_scenario
 from skyroute.io.bluesky_checks import vertical_limits
-from skyroute.io.bluesky_profile import speed_change_time_s
+from skyroute.io.bluesky_profile import speed_change_time_s, turn_exit_m
 from skyroute.io.bluesky_render import leg_speeds, turn_deg
 from skyroute.model.drones import TAKEOFF_LANDING_HOVER_S
 from skyroute.model.network import Network
@@ -146,6 +146,8 @@ class RunCheck:
         Horizontal distance from the last station when deleted on its rooftop [m].
     landed_altitude_m, roof_m
         Altitude of its last position, and the rooftop's [m].
+    first_altitude_m, first_ground_mps
+        Altitude [m] and ground speed [m/s] at its first step after creation.
     """
 
     callsign: str
@@ -159,6 +161,8 @@ class RunCheck:
     landing_offset_m: float
     landed_altitude_m: float
     roof_m: float
+    first_altitude_m: float = math.nan
+    first_ground_mps: float = math.nan
 
 
 @dataclass(frozen=True, slots=True)
@@ -377,8 +381,12 @@ def compare(
             start, end = times[k], times[k + 1]
             v0, v1 = speeds[k]
             shift = leg.tas_mps - leg.ground_mps  # airspeed above ground speed (headwind)
-            change = speed_change_time_s(leg.ground_mps, max(v0 - shift, 0.0) if k else 0.0)
-            change += speed_change_time_s(leg.ground_mps, max(v1 - shift, 0.0))
+            g0 = max(v0 - shift, 0.5) if k else 0.0
+            change = speed_change_time_s(leg.ground_mps, g0)
+            change += speed_change_time_s(leg.ground_mps, max(v1 - shift, 0.5))
+            if k and v0 < a.legs[k - 1].tas_mps - 0.05:  # the slow turn before accelerating
+                exit_m = min(turn_exit_m(v0, bank), leg.length_m)
+                change += exit_m / g0 - exit_m / leg.ground_mps
             legs.append(
                 LegCheck(
                     planner=a.planner,
@@ -433,7 +441,8 @@ def run_checks(scenario: Scenario, log: Mapping[str, Any]) -> list[RunCheck]:
         descent = a.legs[-1].cruise_altitude_m - last.roof_m
         crossings = {int(k): t for k, t, _ in rec.get("crossings", [])}
         passed = crossings.get(len(a.waypoints) - 1, math.nan)
-        end = rec.get("last") or [math.nan] * 4
+        end = rec.get("last") or [math.nan] * 5
+        begin = rec.get("first") or [math.nan] * 5
         offset = math.nan
         if math.isfinite(end[1]):
             dy = math.radians(end[1] - last.lat) * EARTH_RADIUS_M
@@ -454,6 +463,8 @@ def run_checks(scenario: Scenario, log: Mapping[str, Any]) -> list[RunCheck]:
                 landing_offset_m=offset,
                 landed_altitude_m=float(end[3]),
                 roof_m=last.roof_m,
+                first_altitude_m=float(begin[3]),
+                first_ground_mps=float(begin[4]),
             )
         )
     return out
