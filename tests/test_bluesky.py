@@ -202,9 +202,10 @@ def test_default_network_legs_agree_within_two_percent(net, workdir):
         assert stats["flown"] == stats["legs"] >= 3, c.planner  # every leg completed
         # BlueSky accelerates at 3.5 m/s^2 from the take-off, into and out of every turn and
         # into the landing, which skyroute's times leave out: within 2 % once that and the
-        # geodesy are taken out
+        # geodesy are taken out, except after a take-off in a wind, where BlueSky also yaws the
+        # drone from facing the wind onto the leg (at its bank-limited turn rate)
         for leg in c.legs:
-            assert abs(leg.residual_error) < 0.02, (c.planner, leg)
+            assert abs(leg.residual_error) < (0.10 if leg.takes_off else 0.02), (c.planner, leg)
             if leg.takes_off:  # accelerating from standstill costs time
                 assert leg.relative_error > leg.geodesy + 0.5 * leg.speed_change_s / leg.planned_s
         worst = max(worst, stats["max_abs"])
@@ -655,7 +656,8 @@ def _corner(cruise_altitude_m=60.0, leg_m=1500.0, turn_deg=90.0):
     y = [0.0, 0.0, leg_m * math.sin(heading)]
     return Network.build(
         name="corner", ids=["A", "B", "C"], names=["A", "B", "C"],
-        lon=np.array([lon0 + xi * m_lon for xi in x]), lat=np.array([lat0 + yi * m_lat for yi in y]),
+        lon=np.array([lon0 + xi * m_lon for xi in x]),
+        lat=np.array([lat0 + yi * m_lat for yi in y]),
         altitude_m=np.array([20.0, 25.0, 30.0]), pads=np.array([1, 1, 1]),
         explicit_pairs=np.array([[0, 1], [1, 2]]), cruise_altitude_m=cruise_altitude_m,
     )
@@ -681,7 +683,7 @@ def corner_flown(bluesky_installed, workdir):
 
 @needs_bluesky
 def test_a_take_off_starts_on_the_rooftop_at_speed_0_and_reaches_cruise(corner_flown):
-    net, check = corner_flown
+    _, check = corner_flown
     text = check.scenario.text
     cre = next(line for line in text.splitlines() if ">CRE " in line)
     assert float(cre.split(",")[5]) == pytest.approx(20.0 / 0.3048, abs=0.01)  # rooftop, feet

@@ -114,7 +114,7 @@ class Hover:
 
 
 def turn_radius_m(airspeed_mps: float, bank_deg: float) -> float:
-    """Radius [m] of a level turn at ``airspeed_mps`` banked ``bank_deg``: ``v^2 / (g tan bank)``."""
+    """Radius [m] of a level turn at ``airspeed_mps`` banked ``bank_deg``, ``v^2 / (g tan b)``."""
     return airspeed_mps * airspeed_mps / (G0 * math.tan(math.radians(bank_deg)))
 
 

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 from skyroute.io.bluesky_checks import vertical_limits
 from skyroute.io.bluesky_profile import (
     APPROACH_MARGIN_MPS,
+    BLUESKY_ROTOR_ACCEL_MPS2,
     FOOT_M,
     FPM_MPS,
     KNOT_MPS,
@@ -31,6 +32,8 @@ if TYPE_CHECKING:
 
 LOOKAHEAD_S = 10.0
 """Conflict-detection look-ahead given to BlueSky [s] (losses of separation do not depend on it)."""
+WIND_FLOOR_M = 50.0 * FOOT_M
+"""BlueSky applies the wind only above 50 ft [m]: a drone hovering lower needs no airspeed."""
 SPEED_TRIGGER_KT = 0.05
 """Margin [kt] above the hover airspeed at which the stop is taken as reached (``ATSPD``)."""
 
@@ -113,14 +116,22 @@ def run_commands(a: Airborne, actype: str, bank_deg: float) -> list[str]:
         f"ADDWPT {cs},FLYOVER",
         *(f"ADDWPT {cs},{w.lat:.7f},{w.lon:.7f}" for w in a.waypoints[1:]),
     ]
-    # the climb, straight up: after the route's AT commands, which switch LNAV on again
+    # the climb, straight up: after the route's AT commands, which switch LNAV on again; then
+    # direct to the first waypoint (LNAV ON would pick the route's nearest)
     climb_cmds = [
         f"LNAV {cs},OFF",
         f"HDG {cs},{start.heading_deg:.3f}",
         f"ALT {cs},{_ft(first.cruise_altitude_m)},{vs_up / FPM_MPS:.2f}",
-        f"{cs} ATALT {_ft(first.cruise_altitude_m)} LNAV {cs},ON",
+        f"{cs} ATALT {_ft(first.cruise_altitude_m)} DIRECT {cs},{a.waypoint_name(1)}",
         f"{cs} ATALT {_ft(first.cruise_altitude_m)} SPD {cs},{first.cas_kt:.4f}",
     ]
+    if start.airspeed_mps > 0.0 and w0.roof_m < WIND_FLOOR_M:  # no wind under 50 ft
+        out[0] = out[0].rsplit(",", 1)[0] + ",0.0000"
+        at_m = max(WIND_FLOOR_M - vs_up * start.airspeed_mps / (2 * BLUESKY_ROTOR_ACCEL_MPS2),
+                   w0.roof_m + 0.1)
+        climb_cmds.append(
+            f"{cs} ATALT {_ft(at_m)} SPD {cs},{_cas_kt(start.airspeed_mps, at_m):.4f}"
+        )
     for k in range(1, len(a.waypoints) - 1):
         inbound, outbound = a.legs[k - 1], a.legs[k]
         w = a.waypoints[k]
@@ -168,6 +179,12 @@ def run_commands(a: Airborne, actype: str, bank_deg: float) -> list[str]:
         f"{cs} AT {a.waypoint_name(n)} DO {cs} ATSPD {stopped:.4f} {cs} ATALT {_ft(wn.roof_m)} "
         f"DEL {cs}",
     ]
+    if stop.airspeed_mps > 0.0 and wn.roof_m < WIND_FLOOR_M:  # no wind under 50 ft: stop
+        at_m = WIND_FLOOR_M + vs_down * stop.airspeed_mps / (2 * BLUESKY_ROTOR_ACCEL_MPS2)
+        out.append(
+            f"{cs} AT {a.waypoint_name(n)} DO {cs} ATSPD {stopped:.4f} {cs} ATALT "
+            f"{_ft(at_m)} SPD {cs},0.0000"
+        )
     return out + climb_cmds
 
 

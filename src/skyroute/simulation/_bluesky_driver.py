@@ -9,8 +9,8 @@ command has run and no aircraft is left. It writes to ``OUT.json``:
   altitude (the end of its vertical take-off), the time it crossed each of its waypoints (the
   instant its along-track position relative to the waypoint changes sign, the waypoint's
   plane across the inbound leg, interpolated linearly between steps; with the cross-track
-  distance there), its deletion (once landed), its first and last samples ``[t, lat, lon, alt, ground
-  speed]``; the lengths of its legs
+  distance there), its deletion (once landed), its first and last samples
+  ``[t, lat, lon, alt, ground speed]``; the lengths of its legs
   in BlueSky's own geodesy (``bluesky.tools.geo.qdrdist``), and the largest horizontal
   distance from its pad while it climbed;
 * every loss of separation BlueSky's conflict detection reported (pair, start, end, closest
