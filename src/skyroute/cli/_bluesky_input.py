@@ -95,7 +95,8 @@ def plan_file_options(f: Callable[..., Any]) -> Callable[..., Any]:
             "--bank-deg",
             type=float,
             default=None,
-            help="Fly BlueSky's banked turns at this bank limit instead of pivoting [deg].",
+            help="Bank limit of the turns at fly-through stations; sets the turn speed [deg] "
+            "[25, BlueSky's default].",
         ),
     ]
     for option in reversed(options):
