@@ -717,7 +717,8 @@ def test_a_turn_station_is_flown_by_the_autopilot(corner_flown):
     _, check = corner_flown
     text = check.scenario.text
     assert "MOVE" not in text
-    assert re.search(r"ATDIST [^ ]+ SPD SR000001,", text)  # slows down before B
+    b = check.scenario.aircraft[0].waypoints[1]
+    assert f"ATDIST {b.lat:.7f},{b.lon:.7f}," in text  # slows down before B
     first, second = check.legs
     assert second.after_turn
     assert second.turn_deg == pytest.approx(90.0, abs=0.05)
@@ -726,8 +727,9 @@ def test_a_turn_station_is_flown_by_the_autopilot(corner_flown):
     # the turn costs time: both legs longer than planned, by about the speed changes
     assert first.flown_s > first.planned_s
     assert second.flown_s > second.planned_s
-    for leg in check.legs:  # what is left: the turn's own path (about 1 s) and the step
-        assert abs(leg.residual_error) < 0.01, leg
+    # what is left: the step, and after B the turn's own path (about 0.5 s)
+    assert abs(first.residual_error) < 0.005, first
+    assert abs(second.residual_error) < 0.01, second
 
 
 @needs_bluesky
