@@ -7,7 +7,6 @@ profile of each run (take-off, turns, landing) follows :mod:`skyroute.io.bluesky
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 from skyroute.io.bluesky_checks import vertical_limits
 from skyroute.io.bluesky_profile import (
@@ -22,13 +21,11 @@ from skyroute.io.bluesky_profile import (
     turn_airspeed_mps,
     turn_exit_m,
 )
+from skyroute.io.bluesky_types import Airborne, AirLeg
 from skyroute.model.atmosphere import tas_to_cas
 from skyroute.model.drones import TAKEOFF_LANDING_HOVER_S
 from skyroute.model.network import Network
 from skyroute.model.wind import ConstantWind, Wind, WindSeries
-
-if TYPE_CHECKING:
-    from skyroute.io.bluesky import Airborne, AirLeg, Scenario
 
 LOOKAHEAD_S = 10.0
 """Conflict-detection look-ahead given to BlueSky [s] (losses of separation do not depend on it)."""
@@ -188,20 +185,31 @@ def run_commands(a: Airborne, actype: str, bank_deg: float) -> list[str]:
     return out + climb_cmds
 
 
-def render(scenario: Scenario, network: Network, wind: Wind) -> str:
-    """The scenario file's text."""
-    s = scenario.settings
+def render(
+    aircraft: tuple[Airborne, ...],
+    start_s: float,
+    end_s: float,
+    cruise_altitude_m: float,
+    aircraft_type: str,
+    protection: tuple[float, float, float],
+    network: Network,
+    wind: Wind,
+) -> str:
+    """The scenario file's text: ``aircraft`` from ``start_s`` [s, skyroute time] to
+    ``end_s`` [s, relative], ``protection`` = (horizontal and vertical separation [m], bank
+    limit [deg])."""
+    separation_m, vertical_m, bank = protection
     centre_lat = float(network.projection.lat0)
     centre_lon = float(network.projection.lon0)
     lines = [
         "# BlueSky scenario written by skyroute",
         f"# network {network.name}, distance scale {network.distance_scale:g}; "
-        f"{len(scenario.aircraft)} airborne runs",
-        f"# time 00:00:00 = skyroute t = {scenario.start_s:.3f} s; cruise altitude "
-        f"{scenario.cruise_altitude_m:.1f} m; type {scenario.aircraft_type}",
-        f"# protected zone {s.separation_m:g} m / {s.vertical_separation_m:g} m; take-off and "
+        f"{len(aircraft)} airborne runs",
+        f"# time 00:00:00 = skyroute t = {start_s:.3f} s; cruise altitude "
+        f"{cruise_altitude_m:.1f} m; type {aircraft_type}",
+        f"# protected zone {separation_m:g} m / {vertical_m:g} m; take-off and "
         f"landing {TAKEOFF_LANDING_HOVER_S:g} s each (vertical speed bounded by the type); "
-        f"turns flown by the autopilot, bank limit {s.bank:g} deg",
+        f"turns flown by the autopilot, bank limit {bank:g} deg",
     ]
     timed: list[tuple[float, int, str]] = []
 
@@ -210,22 +218,20 @@ def render(scenario: Scenario, network: Network, wind: Wind) -> str:
 
     at(0.0, "CASMACHTHR 0")
     at(0.0, "CDMETHOD STATEBASED")
-    at(0.0, f"ZONER {s.separation_m / NM_M:.6f}")
-    at(0.0, f"ZONEDH {s.vertical_separation_m / FOOT_M:.3f}")
+    at(0.0, f"ZONER {separation_m / NM_M:.6f}")
+    at(0.0, f"ZONEDH {vertical_m / FOOT_M:.3f}")
     at(0.0, f"DTLOOK {LOOKAHEAD_S:g}")
-    for t, speed, from_deg in wind_changes(
-        wind, scenario.start_s, scenario.start_s + scenario.end_s
-    ):
+    for t, speed, from_deg in wind_changes(wind, start_s, start_s + end_s):
         if t > 0.0:
             at(t, "DEL WIND")
         if speed > 0.0:
             where = f"{centre_lat:.7f},{centre_lon:.7f}"
             at(t, f"WIND {where},{from_deg % 360.0:.3f},{speed / KNOT_MPS:.4f}")
-    for a in scenario.aircraft:
+    for a in aircraft:
         t0 = a.legs[0].depart_s
         route = " ".join(w.station for w in a.waypoints)
         at(t0, f"# {a.callsign}: {a.planner} request {a.request} run {a.run}: {route}")
-        for text in run_commands(a, scenario.aircraft_type, s.bank):
+        for text in run_commands(a, aircraft_type, bank):
             at(t0, text)
     timed.sort(key=lambda item: (item[0], item[1]))
     for t, _, text in timed:
