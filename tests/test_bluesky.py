@@ -782,3 +782,48 @@ def test_vertical_speed_limits_are_bluesky_own():
     table = {k.upper(): v for k, v in json.loads(data.read_text()).items()}
     for code, (up, down) in VERTICAL_SPEEDS.items():
         assert (table[code]["envelop"]["vs_max"], -table[code]["envelop"]["vs_min"]) == (up, down)
+
+
+def test_a_levelled_network_is_flown_at_each_legs_level():
+    """With 2 flight levels, A->B (east, 90 deg) flies level 0 at the cruise altitude and
+    B->C (north-west, 315 deg) level 1, 30 m higher (docs/model.md, "Flight levels")."""
+    from skyroute.model.levels import levelled
+
+    net = levelled(_corner(turn_deg=135.0), 2, 30.0)
+    plans = [_through(net, ConstantWind(0.0, 0.0))]
+    sc = build_scenario(plans, net, ConstantWind(0.0, 0.0))
+    first, second = sc.aircraft[0].legs
+    assert (first.cruise_altitude_m, second.cruise_altitude_m) == (60.0, 90.0)
+    with pytest.raises(ValidationError, match=r"cruise_altitude_m: got 100 m.*2 flight levels"):
+        build_scenario(plans, net, ConstantWind(0.0, 0.0), ExportSettings(cruise_altitude_m=100.0))
+
+
+def test_export_flies_the_levels_a_plan_file_records(tmp_path):
+    """``plan --levels 2 --json`` records the levels; the export takes them from the file."""
+    import json
+
+    plan = tmp_path / "plan.json"
+    r = _cli("plan", "--source", "S01", "--destination", "S20", "--payload-kg", "0.5",
+             "--planner", "optimal", "--levels", "2", "--json")
+    assert r.exit_code == 0, r.output
+    plan.write_text(r.output)
+    (record,) = json.loads(r.output)
+    assert record["context"]["levels"] == {"count": 2, "spacing_m": 30.0}
+    out = tmp_path / "plan.scn"
+    r = _cli("export", "bluesky", str(plan), "--out", str(out))
+    assert r.exit_code == 0, r.output
+    from skyroute.cli._bluesky_input import load_input
+
+    plans, flown_net, wind, _ = load_input(plan, False, None, None, None, None, None, None)
+    sc = build_scenario(plans, flown_net, wind)
+    net = load_network()
+    roof = float(np.max(net.altitude_m))  # no cruise altitude: level 0 is the roofs + 30 m
+    expected = []
+    for leg in (g for g in record["legs"] if g["kind"] == "flight"):
+        u, v = net.index(leg["from"]), net.index(leg["to"])
+        east, north = net.x[v] - net.x[u], net.y[v] - net.y[u]
+        level = int((math.degrees(math.atan2(east, north)) % 360.0) // 180.0)
+        expected.append(roof + 30.0 + 30.0 * level)
+    flown = [leg.cruise_altitude_m for a in sc.aircraft for leg in a.legs]
+    assert flown == pytest.approx(expected)
+    assert max(expected) > roof + 30.0  # a leg above level 0: the levels were applied

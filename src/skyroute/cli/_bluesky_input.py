@@ -28,6 +28,7 @@ from skyroute.io.plans_json import (
     read_context,
     refuse,
 )
+from skyroute.model.levels import DEFAULT_LEVEL_SPACING_M, levelled
 from skyroute.model.network import Network
 from skyroute.model.wind import ConstantWind, Wind, WindSeries
 
@@ -140,6 +141,10 @@ def load_input(
             net = load_network(network_path if network_path is not None else cfg.get("network"))
         drone = str(cfg["drone"]) if isinstance(cfg.get("drone"), str) else None
         net = net.scaled(data.distance_scale)
+        if cfg.get("levels") is not None:  # as the experiment flew it (flown_network)
+            net = levelled(
+                net, cfg["levels"], float(cfg.get("level_spacing_m", DEFAULT_LEVEL_SPACING_M))
+            )
         wind: Wind = ConstantWind(float(cfg["wind_speed_mps"]), float(cfg["wind_from_deg"]))
         by_planner = data.plans
         plans = [p for group in by_planner.values() for p in group]
@@ -166,6 +171,13 @@ def load_input(
             )
         scale = 1.0 if distance_scale is None else distance_scale
         net = net.scaled(scale) if scale != 1.0 else net
+        planned_levels = None if context is None else context.get("levels")
+        if isinstance(planned_levels, dict):  # the plans were made with flight levels
+            net = levelled(
+                net,
+                planned_levels.get("count"),
+                float(planned_levels.get("spacing_m", DEFAULT_LEVEL_SPACING_M)),
+            )
     names = sorted({str(p.get("planner")) for p in plans})
     if planner_name is not None:
         if planner_name not in names:

@@ -16,9 +16,10 @@ What the scenario says, and why
   in the airspace: its **hold** at a stop (pad wait plus charge) is the time between its
   landing and the next run's creation, scheduled at the planned departure.
 * **Waypoints** are the stations of the run (``ADDWPT``, fly-over, so the drone passes over each
-  station) at each leg's **cruise altitude**, :func:`leg_cruise_altitude_m`: today the
-  fleet's one altitude, the one given, else the network's own cruise altitude (the altitude
-  its segments were cut at, buildings and zones), else the highest rooftop plus
+  station) at each leg's **cruise altitude**, :func:`leg_cruise_altitude_m`: with flight
+  levels its level's altitude, else the fleet's one altitude, the one given, else the
+  network's own cruise altitude (the altitude its segments were cut at, buildings and
+  zones), else the highest rooftop plus
   :data:`CRUISE_CLEARANCE_M`. A zone's band is never entered: an altitude inside the band of
   a zone that a flown segment crosses is refused
   (:func:`~skyroute.io.bluesky_checks.check_zone_bands`), never climbed over.
@@ -72,6 +73,7 @@ from skyroute.io.bluesky_types import AirLeg as AirLeg
 from skyroute.io.bluesky_types import Waypoint as Waypoint
 from skyroute.io.plans_json import plan_number, plan_runs
 from skyroute.model.atmosphere import isa_pressure_density, tas_to_cas
+from skyroute.model.levels import leg_cruise_altitude_m as level_altitude_m
 from skyroute.model.network import Network
 from skyroute.model.wind import Wind, relative_wind_deg, wind_vector
 
@@ -224,15 +226,17 @@ def _waypoint(network: Network, i: int, lat: np.ndarray, lon: np.ndarray) -> Way
 def leg_cruise_altitude_m(network: Network, segment: int, fleet_altitude_m: float) -> float:
     """Altitude [m] at which segment ``segment`` of ``network`` is flown in BlueSky.
 
-    The one place the export takes a leg's altitude from. Today every leg is flown at the
-    fleet's one cruise altitude ``fleet_altitude_m`` (see :func:`build_scenario`); flight
-    levels per heading sector would be chosen here, per segment (its heading is
-    ``network.segments.heading_rad[segment]``). Each leg's zones are checked at the altitude
-    returned, and a run climbs or descends at a fly-through station where the next leg's
-    altitude differs.
+    The one place the export takes a leg's altitude from. On a network flown with flight
+    levels (:func:`skyroute.model.levels.with_levels`) each directed segment is flown at its
+    heading sector's level (:func:`skyroute.model.levels.leg_cruise_altitude_m`); otherwise
+    every leg is flown at the fleet's one cruise altitude ``fleet_altitude_m`` (see
+    :func:`build_scenario`). Each leg's zones are checked at the altitude returned, and a run
+    climbs or descends at a fly-through station where the next leg's altitude differs.
     """
-    del network, segment  # one altitude for every leg until flight levels are plugged in
-    return fleet_altitude_m
+    if network.levels is None:
+        return fleet_altitude_m
+    level_altitude = level_altitude_m(network, segment)
+    return fleet_altitude_m if level_altitude is None else level_altitude
 
 
 def build_scenario(
@@ -274,6 +278,12 @@ def build_scenario(
             runs.append((plan, r, run))
     start_s = min(plan_number("plan", run[0], "depart_s") for _, _, run in runs)
     roof = float(np.max(network.altitude_m))
+    if settings.cruise_altitude_m is not None and network.levels is not None:
+        raise ValidationError(
+            f"cruise_altitude_m: got {settings.cruise_altitude_m:g} m, but the plans fly "
+            f"{network.levels.levels.count} flight levels (each leg at its level's "
+            "altitude); drop it"
+        )
     if settings.cruise_altitude_m is not None:
         altitude = float(settings.cruise_altitude_m)
         check_cruise_altitude(altitude, roof)
