@@ -257,11 +257,16 @@ def _cpu_s(pid: int) -> float:
     return total
 
 
+def _loads(loads: tuple[float, float, float]) -> str:
+    return " ".join(f"{x:.1f}" for x in loads)
+
+
 def run(quick: bool = False, airspace: tuple[bool, ...] = (True, False)) -> str:
     """The service table against pgbench (see the module docstring), each database served
     with airspace reservations on and off (``airspace``), pgbench run once per client count."""
     per_run = 60 if quick else 200
     bench_s = 5 if quick else 10
+    load_before = os.getloadavg()
     base_rate, base_ms = _in_process(_stream(per_run, seed=11))
     rows = []
     with tempfile.TemporaryDirectory() as tmp_dir:
@@ -337,5 +342,7 @@ def run(quick: bool = False, airspace: tuple[bool, ...] = (True, False)) -> str:
         f"server CPU per booking, server-side medians) against pgbench running one booking's "
         f"transaction ({bench_s} s per client count)\n"
         f"in-process baseline: {base_rate:.1f} bookings/s, median {base_ms:.2f} ms per booking\n"
+        f"load average (1, 5, 15 min) at the start {_loads(load_before)}, "
+        f"at the end {_loads(os.getloadavg())}\n"
     )
     return title + table(header, rows)

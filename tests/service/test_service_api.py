@@ -169,6 +169,9 @@ def test_booking_holds_its_stops_and_cancelling_frees_them(running: Running) -> 
         assert want, "the grid at this scale must make the drone stop"
         got = sorted((r["station"], r["pad"], r["start_s"], r["end_s"]) for r in b1["reservations"])
         assert same_reservations(got, want)
+        # The answer spliced from the stored plan is the response model's document.
+        assert one.headers["content-type"] == "application/json"
+        assert c.get(f"/v1/bookings/{b1['id']}").json() == b1
         # The same delivery at the same time cannot use the same pads at the same times.
         two = c.post("/v1/bookings", json=body(release)).json()
         busy = {(r["station"], r["pad"]): (r["start_s"], r["end_s"]) for r in b1["reservations"]}

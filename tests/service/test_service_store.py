@@ -207,10 +207,13 @@ def _one_operator(url: str, grid_path: Path, attempts: int = 8) -> tuple[Any, An
     return state, engine, sessions, operator_id
 
 
-@pytest.mark.parametrize("kind", ["sqlite", "postgresql"])
+@pytest.mark.parametrize(
+    ("kind", "mirrored"), [("sqlite", False), ("postgresql", False), ("postgresql", True)]
+)
 @pytest.mark.parametrize("attempts", [1, 2])
 def test_a_conflict_is_replanned_or_refused(
     kind: str,
+    mirrored: bool,
     attempts: int,
     tmp_path: Path,
     request: pytest.FixtureRequest,
@@ -222,13 +225,21 @@ def test_a_conflict_is_replanned_or_refused(
     The booking plans against a snapshot without the other's row, its write waits for the
     other transaction (PostgreSQL: the row lock; SQLite: the write lock), then the schema's
     guard refuses it (the exclusion constraint; the trigger); with one attempt it is refused
-    (503 in the API), with two it is planned again against the new state.
+    (503 in the API), with two it is planned again against the new state. ``mirrored``: the
+    booking plans against a worker's calendar mirror, which read the database while the
+    rival's transaction was open, so the re-plan must find the rival's row committed since.
     """
     from skyroute.service.booking import BookingConflict, book
+    from skyroute.service.mirror import CalendarMirror
     from skyroute.service.planning import Order
 
     url = fresh(kind, tmp_path, request)
     state, engine, sessions, operator_id = _one_operator(url, grid_path, attempts)
+    mirror = (
+        CalendarMirror(state.network, state.crossings, state.settings.headway_s, horizon_s=1e12)
+        if mirrored
+        else None
+    )
     order = Order(Request("x", "S00", "S22", T0, 0.5))
     alone = state.plan(order, MemoryPadCalendar.for_network(state.network.pads))
     stop = alone.stops[0]
@@ -265,9 +276,9 @@ def test_a_conflict_is_replanned_or_refused(
     try:
         if attempts == 1:
             with pytest.raises(BookingConflict, match="after 1 attempts"):
-                book(sessions, state, operator_id, order)
+                book(sessions, state, operator_id, order, mirror=mirror)
         else:
-            result = book(sessions, state, operator_id, order)
+            result = book(sessions, state, operator_id, order, mirror=mirror)
             assert result.attempts == 2
             held = [(r.station, r.pad, r.start_s) for r in result.booking.reservations]
             assert (stop.station, stop.pad, stop.charge_start_s) not in held

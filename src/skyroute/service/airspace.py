@@ -97,19 +97,29 @@ class DatabaseAirspace:
         Headway between two drones [s].
     since_s
         Only legs that can still meet a flight departing after this time are read [s].
+    calendar
+        A calendar to plan against and book in instead of reading the table (a worker's
+        :class:`~skyroute.service.mirror.CalendarMirror`; ``session`` is then not read).
     """
 
     def __init__(
         self,
-        session: Session,
+        session: Session | None,
         network: Network,
         crossings: Crossings,
         headway_s: float,
         since_s: float = -math.inf,
+        *,
+        calendar: MemoryAirspaceCalendar | None = None,
     ) -> None:
         self.network = network
-        self.calendar = MemoryAirspaceCalendar(network, crossings, headway_s)
         self._new: list[tuple[str, int, float, float]] = []
+        if calendar is not None:
+            self.calendar = calendar
+            return
+        if session is None:
+            raise ValueError("session: needed to read the booked legs (or give calendar)")
+        self.calendar = MemoryAirspaceCalendar(network, crossings, headway_s)
         table = AirspaceLeg.__table__.c
         query = select(table.booking_id, table.origin, table.target, table.depart_s, table.arrive_s)
         query = query.where(table.cancelled.is_(False))

@@ -28,6 +28,7 @@ from skyroute.service.db import dialect_name, make_engine
 from skyroute.service.deps import ServiceState, principal_of
 from skyroute.service.guard import RequestGuard
 from skyroute.service.migrate import upgrade
+from skyroute.service.mirror import CalendarMirror
 from skyroute.service.planning import PlanningState
 from skyroute.service.routes import (
     airspace,
@@ -42,6 +43,10 @@ from skyroute.service.routes import (
 from skyroute.service.settings import ServiceSettings
 
 API_PREFIX = "/v1"
+
+MIRROR_MARGIN_S = 60.0
+"""Rows that ended up to this long before the oldest release a booking may have are kept in
+the calendar mirror too [s] (for the clocks of the workers)."""
 
 
 def prepare(settings: ServiceSettings) -> PlanningState:
@@ -88,7 +93,19 @@ def create_app(
         settings.db_url, settings.busy_timeout_s, create=False, pool_size=settings.pool_size
     )
     sessions = sessionmaker(engine, expire_on_commit=False)
-    state = ServiceState(settings, engine, sessions, planning, dialect_name(engine))
+    database = dialect_name(engine)
+    mirror = (
+        CalendarMirror(
+            planning.network,
+            planning.crossings,
+            settings.headway_s,
+            airspace=settings.airspace,
+            horizon_s=settings.release_tolerance_s + settings.headway_s + MIRROR_MARGIN_S,
+        )
+        if database == "postgresql"
+        else None
+    )
+    state = ServiceState(settings, engine, sessions, planning, database, mirror)
 
     @asynccontextmanager
     async def lifespan(_app: FastAPI) -> AsyncIterator[None]:

@@ -35,6 +35,7 @@ from skyroute.model.request import Request
 from skyroute.service.airspace import DatabaseAirspace
 from skyroute.service.calendar import DatabasePadCalendar
 from skyroute.service.db import read_session, write_session
+from skyroute.service.mirror import CalendarMirror
 from skyroute.service.planning import Order, PlanningState
 from skyroute.service.tables import AirspaceInterval, AirspaceLeg, Booking, PadReservation
 from skyroute.simulation.simulator import commit
@@ -174,9 +175,16 @@ def book(
     operator_id: int,
     order: Order,
     idempotency_key: str | None = None,
+    mirror: CalendarMirror | None = None,
 ) -> BookResult:
     """Plan against a snapshot, then write the booking in one short transaction; re-plan
     when the database's guard refuses the write.
+
+    Parameters
+    ----------
+    mirror
+        The worker's calendar mirror (PostgreSQL), brought up to date and planned against
+        instead of reading every live row (None: read them into a snapshot).
 
     Raises
     ------
@@ -201,8 +209,10 @@ def book(
             spent[name] += (now - mark) * 1000.0
             mark = now
 
+        booking_id = uuid.uuid4().hex
+        epoch = -1
+        snapshot: tuple[DatabasePadCalendar, DatabaseAirspace | None] | None = None
         try:
-            booking_id = uuid.uuid4().hex
             with read_session(factory, snapshot=False) as session:
                 if idempotency_key is not None:
                     found = _find_by_key(session, operator_id, idempotency_key)
@@ -210,52 +220,41 @@ def book(
                         _same_order(found, order, idempotency_key)
                         session.expunge_all()  # kept loaded past the read's rollback
                         return BookResult(found, False, attempt, spent)
-                calendar = DatabasePadCalendar(
-                    session, state.network, since_s=order.request.release_s, booking_id=booking_id
-                )
-                air = (
-                    DatabaseAirspace(
-                        session,
-                        state.network,
-                        state.crossings,
-                        state.settings.headway_s,
-                        since_s=order.request.release_s,
-                    )
-                    if state.settings.airspace
-                    else None
-                )
+                if mirror is not None:
+                    mirror.sync(session)
+                else:
+                    snapshot = _read_snapshot(session, state, order, booking_id)
             lap("read")
-            request = Request(
-                booking_id,
-                order.request.source,
-                order.request.destination,
-                order.request.release_s,
-                order.request.payload_kg,
-            )
-            plan = state.plan(
-                Order(request, order.planner, order.charging),
-                calendar,
-                None if air is None else air.calendar,
-            )
-            if not plan.delivered:
-                raise Undeliverable(plan)
-            commit(calendar, state.network, plan)  # the stops' reservations, still in memory
-            if air is not None:
-                air.book(plan)  # its flights, checked against the snapshot, still in memory
-            booking = Booking(
-                id=booking_id,
-                operator_id=operator_id,
-                idempotency_key=idempotency_key,
-                status="booked",
-                source=request.source,
-                destination=request.destination,
-                payload_kg=request.payload_kg,
-                release_s=request.release_s,
-                planner=order.planner,
-                charging=order.charging,
-                plan_json=json.dumps(plan.to_dict()),
-                created_s=time.time(),
-            )
+            if snapshot is not None:
+                calendar, air = snapshot
+                booking = _plan_booking(state, operator_id, order, idempotency_key, calendar, air)
+            else:
+                assert mirror is not None
+                with mirror.lock:
+                    lap("lock")
+                    epoch = mirror.epoch
+                    calendar = DatabasePadCalendar(
+                        None, state.network, booking_id=booking_id, memory=mirror.pads
+                    )
+                    air = (
+                        DatabaseAirspace(
+                            None,
+                            state.network,
+                            state.crossings,
+                            state.settings.headway_s,
+                            calendar=mirror.air,
+                        )
+                        if mirror.airspace
+                        else None
+                    )
+                    try:
+                        booking = _plan_booking(
+                            state, operator_id, order, idempotency_key, calendar, air
+                        )
+                    except BaseException:
+                        calendar.forget()  # nothing of a refused plan stays in the mirror
+                        raise
+                    mirror.hold(booking_id, calendar.new_stops(), air is not None)
             lap("plan")
             with write_session(factory) as session:
                 lap("lock")
@@ -264,18 +263,95 @@ def book(
             return BookResult(booking, True, attempt, spent)
         except sa_exc.DBAPIError as error:
             lap("write")
+            if mirror is not None and epoch >= 0:
+                mirror.drop(booking_id, epoch)
             kind = _conflict_kind(error)
             if not kind:
                 raise
             last = kind
             if kind == "busy":
                 time.sleep(min(0.05 * attempt, 0.5))
+        except BaseException:
+            if mirror is not None and epoch >= 0:
+                mirror.drop(booking_id, epoch)
+            raise
     reason = {
         "overlap": "concurrent bookings took the pads or the airspace on every re-plan",
         "busy": "the database stayed locked",
         "idempotency": "a concurrent request with the same Idempotency-Key did not finish",
     }.get(last, "conflicts")
     raise BookingConflict(f"booking not committed after {attempts} attempts: {reason}; retry")
+
+
+def _read_snapshot(
+    session: Session, state: PlanningState, order: Order, booking_id: str
+) -> tuple[DatabasePadCalendar, DatabaseAirspace | None]:
+    """The live reservations (and booked legs) that can delay ``order``, read in ``session``."""
+    calendar = DatabasePadCalendar(
+        session, state.network, since_s=order.request.release_s, booking_id=booking_id
+    )
+    air = (
+        DatabaseAirspace(
+            session,
+            state.network,
+            state.crossings,
+            state.settings.headway_s,
+            since_s=order.request.release_s,
+        )
+        if state.settings.airspace
+        else None
+    )
+    return calendar, air
+
+
+def _plan_booking(
+    state: PlanningState,
+    operator_id: int,
+    order: Order,
+    idempotency_key: str | None,
+    calendar: DatabasePadCalendar,
+    air: DatabaseAirspace | None,
+) -> Booking:
+    """Plan ``order`` against the calendars, reserve its stops and flights in them (in memory,
+    to be written) and return its booking row (id: the calendar's booking id).
+
+    Raises
+    ------
+    Undeliverable
+        If no plan delivers it (nothing is reserved).
+    """
+    assert calendar.booking_id is not None
+    request = Request(
+        calendar.booking_id,
+        order.request.source,
+        order.request.destination,
+        order.request.release_s,
+        order.request.payload_kg,
+    )
+    plan = state.plan(
+        Order(request, order.planner, order.charging),
+        calendar,
+        None if air is None else air.calendar,
+    )
+    if not plan.delivered:
+        raise Undeliverable(plan)
+    commit(calendar, state.network, plan)  # the stops' reservations, still in memory
+    if air is not None:
+        air.book(plan)  # its flights, checked against the calendar, still in memory
+    return Booking(
+        id=request.id,
+        operator_id=operator_id,
+        idempotency_key=idempotency_key,
+        status="booked",
+        source=request.source,
+        destination=request.destination,
+        payload_kg=request.payload_kg,
+        release_s=request.release_s,
+        planner=order.planner,
+        charging=order.charging,
+        plan_json=json.dumps(plan.to_dict()),
+        created_s=time.time(),
+    )
 
 
 def write_booking(

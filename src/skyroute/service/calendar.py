@@ -47,22 +47,32 @@ class DatabasePadCalendar:
         at ``t`` never uses a pad before ``t``, so older rows cannot change it.
     booking_id
         Booking that new reservations belong to (None: background traffic).
+    memory
+        A calendar to plan against and reserve in instead of reading the table (a worker's
+        :class:`~skyroute.service.mirror.CalendarMirror`; ``session`` is then not read).
     """
 
     def __init__(
         self,
-        session: Session,
+        session: Session | None,
         network: Network,
         since_s: float = -math.inf,
         booking_id: str | None = None,
+        *,
+        memory: MemoryPadCalendar | None = None,
     ) -> None:
         self.session = session
         self.network = network
         self.booking_id = booking_id
-        self._memory = MemoryPadCalendar.for_network(network.pads)
         self._row_of: dict[int, int | None] = {}
         self._new: dict[int, dict[str, Any]] = {}
         self._released: list[int] = []
+        if memory is not None:
+            self._memory = memory
+            return
+        if session is None:
+            raise ValueError("session: needed to read the reservations (or give memory)")
+        self._memory = MemoryPadCalendar.for_network(network.pads)
         table = PadReservation.__table__.c
         query = select(table.id, table.station, table.pad, table.start_s, table.end_s)
         query = query.where(table.cancelled.is_(False))
@@ -138,6 +148,20 @@ class DatabasePadCalendar:
             raise ValidationError(f"reservation id: {reservation_id} is not in the calendar")
         self._memory.release(reservation_id)
 
+    def new_stops(self) -> list[tuple[int, tuple[int, int, float, float]]]:
+        """The reservations not yet written: ``(memory id, (station index, pad, start_s,
+        end_s))`` each."""
+        index = {sid: k for k, sid in enumerate(self.network.ids)}
+        return [
+            (mem_id, (index[row["station"]], row["pad"], row["start_s"], row["end_s"]))
+            for mem_id, row in self._new.items()
+        ]
+
+    def forget(self) -> None:
+        """Release the reservations not yet written from the calendar (a failed plan)."""
+        for mem_id in list(self._new):
+            self.release(mem_id)
+
     def pending(self) -> list[dict[str, Any]]:
         """The reservations :meth:`write` will insert, as column values, by start."""
         return sorted(self._new.values(), key=lambda row: (row["start_s"], row["station"]))
@@ -150,6 +174,8 @@ class DatabasePadCalendar:
         the statement if a committed row now overlaps one of them.
         """
         target = self.session if session is None else session
+        if target is None:
+            raise ValueError("session: needed to write the reservations")
         rows = self.pending()
         if rows:
             target.execute(insert(PadReservation), rows)

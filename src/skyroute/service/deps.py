@@ -10,8 +10,10 @@ from fastapi import Depends, HTTPException, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy import Engine
 from sqlalchemy.orm import Session, sessionmaker
+from starlette.concurrency import run_in_threadpool
 
 from skyroute.service.db import read_session
+from skyroute.service.mirror import CalendarMirror
 from skyroute.service.planning import PlanningState
 from skyroute.service.security import authenticate
 from skyroute.service.settings import ServiceSettings
@@ -33,6 +35,9 @@ class ServiceState:
         Network, drone, wind and pricing caches.
     database
         ``"sqlite"`` or ``"postgresql"``.
+    mirror
+        The worker's calendar mirror bookings plan against (PostgreSQL; None: each booking
+        reads the live rows into a snapshot, as on SQLite).
     """
 
     settings: ServiceSettings
@@ -40,6 +45,7 @@ class ServiceState:
     sessions: sessionmaker[Session]
     planning: PlanningState
     database: str
+    mirror: CalendarMirror | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -57,8 +63,9 @@ class Principal:
         return mine, booking_id if (mine or self.admin) else None
 
 
-def get_state(request: Request) -> ServiceState:
-    """The worker's :class:`ServiceState`."""
+async def get_state(request: Request) -> ServiceState:
+    """The worker's :class:`ServiceState` (a coroutine: FastAPI runs a plain function
+    dependency in a worker thread, a hop that costs more than the attribute read)."""
     state: ServiceState = request.app.state.service
     return state
 
@@ -84,7 +91,7 @@ def principal_of(sessions: sessionmaker[Session], token: str) -> Principal | Non
         return None if row is None else Principal(*row)
 
 
-def get_principal(
+async def get_principal(
     request: Request,
     state: StateDep,
     credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
@@ -92,7 +99,8 @@ def get_principal(
     """The operator named by the ``Authorization: Bearer`` token (401 without a valid one).
 
     The :class:`~skyroute.service.guard.RequestGuard` has usually checked the token already,
-    before the body was read, and left the operator in the request's state.
+    before the body was read, and left the operator in the request's state; then no thread
+    is needed. Otherwise the token is checked here, in a worker thread.
     """
     found = getattr(request.state, "principal", None)
     if isinstance(found, Principal):
@@ -103,7 +111,7 @@ def get_principal(
             "missing bearer token (Authorization: Bearer TOKEN)",
             {"WWW-Authenticate": "Bearer"},
         )
-    principal = principal_of(state.sessions, credentials.credentials)
+    principal = await run_in_threadpool(principal_of, state.sessions, credentials.credentials)
     if principal is None:
         raise HTTPException(
             401,
@@ -116,7 +124,7 @@ def get_principal(
 PrincipalDep = Annotated[Principal, Depends(get_principal)]
 
 
-def get_admin(principal: PrincipalDep) -> Principal:
+async def get_admin(principal: PrincipalDep) -> Principal:
     """The calling operator if its token is an admin token (403 otherwise)."""
     if not principal.admin:
         raise HTTPException(403, "this route needs an admin token")

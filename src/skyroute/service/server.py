@@ -30,6 +30,11 @@ from typing import Any
 import uvicorn
 from uvicorn.protocols.http.h11_impl import H11Protocol
 
+try:  # the C parser (llhttp) when installed, as the service extra does
+    from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol
+except ImportError:  # pragma: no cover - httptools is a dependency of the service extra
+    HttpToolsProtocol = None  # type: ignore[assignment,misc]
+
 from skyroute.errors import ValidationError
 from skyroute.service.app import create_app, prepare
 from skyroute.service.settings import ServiceSettings
@@ -40,11 +45,34 @@ MASTER_POLL_S = 0.5
 """How often a worker checks that its master is alive [s]."""
 
 
-def guarded_protocol(read_timeout_s: float) -> type[H11Protocol]:
-    """uvicorn's HTTP/1.1 protocol, closing a connection whose request head does not arrive
-    within ``read_timeout_s`` [s] of the connection opening or of the previous response."""
+def http_protocol() -> type[H11Protocol] | type[HttpToolsProtocol]:
+    """uvicorn's HTTP/1.1 protocol on ``httptools`` (a C parser) if installed, else on
+    ``h11`` (pure Python: about 1 ms more CPU per request, docs/benchmarks.md)."""
+    return H11Protocol if HttpToolsProtocol is None else HttpToolsProtocol
 
-    class Guarded(H11Protocol):
+
+def event_loop() -> str:
+    """uvicorn's loop setting: ``uvloop`` (libuv) if installed, else asyncio's own."""
+    try:
+        import uvloop  # noqa: F401
+    except ImportError:  # pragma: no cover - uvloop is a dependency of the service extra
+        return "asyncio"
+    return "uvloop"
+
+
+def guarded_protocol(
+    read_timeout_s: float, base: type[Any] | None = None
+) -> type[H11Protocol] | type[HttpToolsProtocol]:
+    """uvicorn's HTTP/1.1 protocol (``base``, default :func:`http_protocol`), closing a
+    connection whose request head does not arrive within ``read_timeout_s`` [s] of the
+    connection opening or of the previous response.
+
+    Both of uvicorn's protocols keep the request in progress in ``cycle`` (None between
+    requests) and call ``on_response_complete`` after each response.
+    """
+    parent: type[Any] = http_protocol() if base is None else base
+
+    class Guarded(parent):  # type: ignore[valid-type,misc]
         def connection_made(self, transport: asyncio.Transport) -> None:  # type: ignore[override]
             super().connection_made(transport)
             self._arm_head_timer()
@@ -111,6 +139,7 @@ def _run_worker(
         app,
         log_level=log_level,
         http=guarded_protocol(settings.read_timeout_s),
+        loop=event_loop(),
         timeout_keep_alive=max(1, round(settings.idle_timeout_s)),
         lifespan="on",
     )

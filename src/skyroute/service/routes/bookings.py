@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from typing import Annotated
 
 from fastapi import APIRouter, Header, Query, Response, status
@@ -32,6 +33,32 @@ def booking_out(booking: Booking, operator: str) -> BookingOut:
     )
 
 
+def booking_json(booking: Booking, operator: str) -> bytes:
+    """The JSON of :func:`booking_out`, with the stored plan JSON spliced in as it is.
+
+    A booking's answer is mostly its plan, already JSON in the row: parsing it, validating it
+    as a model and serialising it again cost more CPU than planning did. The other fields
+    are this module's own (a string id, floats, the operator's name), so the document is
+    the one :class:`BookingOut` describes (``tests/service/test_service_api.py`` compares
+    the two).
+    """
+    head = {
+        "id": booking.id,
+        "operator": operator,
+        "status": booking.status,
+        "created_s": booking.created_s,
+        "cancelled_s": booking.cancelled_s,
+    }
+    reservations = [
+        {"station": r.station, "pad": r.pad, "start_s": r.start_s, "end_s": r.end_s}
+        for r in booking.reservations
+        if not r.cancelled
+    ]
+    text = json.dumps(head)[:-1]
+    text += f', "plan": {booking.plan_json}, "reservations": {json.dumps(reservations)}}}'
+    return text.encode()
+
+
 @router.post(
     "/bookings",
     response_model=BookingOut,
@@ -55,24 +82,37 @@ def booking_out(booking: Booking, operator: str) -> BookingOut:
 )
 def create_booking(
     body: DeliveryBody,
-    response: Response,
     state: StateDep,
     principal: PrincipalDep,
     idempotency_key: Annotated[
         str | None, Header(min_length=1, max_length=200, description="Makes retries safe.")
     ] = None,
-) -> BookingOut:
-    """Plan against the booked pads and reserve the plan's stops, in one transaction."""
+) -> Response:
+    """Plan against the booked pads and reserve the plan's stops, in one transaction.
+
+    Answers with :func:`booking_json` (the stored plan as it is), not through the response
+    model, which documents the same shape.
+    """
     result = ops.book(
-        state.sessions, state.planning, principal.operator_id, body.order(), idempotency_key
+        state.sessions,
+        state.planning,
+        principal.operator_id,
+        body.order(),
+        idempotency_key,
+        state.mirror,
     )
-    if not result.created:
-        response.status_code = status.HTTP_200_OK
-    response.headers["X-Booking-Attempts"] = str(result.attempts)
-    response.headers["Server-Timing"] = ", ".join(
-        f"{name};dur={ms:.3f}" for name, ms in result.timings_ms.items()
+    headers = {
+        "X-Booking-Attempts": str(result.attempts),
+        "Server-Timing": ", ".join(
+            f"{name};dur={ms:.3f}" for name, ms in result.timings_ms.items()
+        ),
+    }
+    return Response(
+        booking_json(result.booking, principal.operator),
+        status.HTTP_201_CREATED if result.created else status.HTTP_200_OK,
+        headers,
+        media_type="application/json",
     )
-    return booking_out(result.booking, principal.operator)
 
 
 @router.get("/bookings", response_model=list[BookingOut], responses=answers(extra=INVALID))
