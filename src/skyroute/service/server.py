@@ -72,8 +72,8 @@ def guarded_protocol(
     """
     parent: type[Any] = http_protocol() if base is None else base
 
-    class Guarded(parent):  # type: ignore[valid-type,misc]
-        def connection_made(self, transport: asyncio.Transport) -> None:  # type: ignore[override]
+    class Guarded(parent):  # type: ignore[misc]
+        def connection_made(self, transport: asyncio.Transport) -> None:
             super().connection_made(transport)
             self._arm_head_timer()
 
