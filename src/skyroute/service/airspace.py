@@ -127,7 +127,7 @@ class DatabaseAirspace:
             query = query.where(table.arrive_s > since_s - headway_s)
         index = {sid: k for k, sid in enumerate(network.ids)}
         owners: dict[str, list[tuple[int, float, float]]] = {}
-        for owner, origin, target, depart_s, arrive_s in session.execute(query):
+        for owner, origin, target, depart_s, arrive_s in session.connection().execute(query):
             u, v = index.get(origin), index.get(target)
             k = -1 if u is None or v is None else network.segment_index(u, v)
             if k < 0:  # a leg of another network cannot meet this one's flights
@@ -175,8 +175,9 @@ class DatabaseAirspace:
             )
             intervals += interval_rows(net, cal.crossings, cal.headway_s, owner, k, d0, d1)
         if legs:
-            session.execute(insert(AirspaceLeg), legs)
-            session.execute(insert(AirspaceInterval), intervals)
+            conn = session.connection()  # Core statements, not the ORM's bulk path
+            conn.execute(insert(AirspaceLeg), legs)
+            conn.execute(insert(AirspaceInterval), intervals)
         self._new.clear()
         return len(legs)
 

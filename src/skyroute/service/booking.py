@@ -138,6 +138,13 @@ def _conflict_kind(error: sa_exc.DBAPIError) -> str:
 
 
 def _find_by_key(session: Session, operator_id: int, key: str) -> Booking | None:
+    """The operator's booking made with Idempotency-Key ``key``, if any (a Core probe first:
+    most keys are new, and loading through the ORM costs more CPU than the query)."""
+    probe = select(Booking.id).where(
+        Booking.operator_id == operator_id, Booking.idempotency_key == key
+    )
+    if session.connection().execute(probe).first() is None:
+        return None
     return session.scalar(
         select(Booking)
         .options(selectinload(Booking.reservations))
@@ -368,7 +375,9 @@ def write_booking(
     ``reservations`` filled from the rows written.
     """
     values = {c.key: getattr(booking, c.key) for c in Booking.__table__.columns}
-    session.execute(insert(Booking), [values])
+    # Core statements on the session's connection: the ORM's bulk path costs more CPU than
+    # the database's work for these few rows.
+    session.connection().execute(insert(Booking), [values])
     rows = calendar.write(session)
     booking.reservations = [PadReservation(**row) for row in rows]
     if airspace is not None:

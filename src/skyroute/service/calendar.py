@@ -80,7 +80,7 @@ class DatabasePadCalendar:
             query = query.where(table.end_s > since_s)
         index = {sid: k for k, sid in enumerate(network.ids)}
         memory = self._memory
-        for row_id, station_id, pad, start_s, end_s in session.execute(
+        for row_id, station_id, pad, start_s, end_s in session.connection().execute(
             query.order_by(table.start_s)
         ):
             station = index.get(station_id)
@@ -178,10 +178,12 @@ class DatabasePadCalendar:
             raise ValueError("session: needed to write the reservations")
         rows = self.pending()
         if rows:
-            target.execute(insert(PadReservation), rows)
+            target.connection().execute(insert(PadReservation), rows)  # Core, not the ORM's
         if self._released:
             released = PadReservation.id.in_(self._released)
-            target.execute(update(PadReservation).where(released).values(cancelled=True))
+            target.connection().execute(
+                update(PadReservation).where(released).values(cancelled=True)
+            )
         self._new.clear()
         self._released.clear()
         return rows

@@ -167,11 +167,12 @@ class CalendarMirror:
                 "since_s": now - self.horizon_s,
                 "cursor": "0" if cursor is None else str(cursor[0] % XID_WRAP),
             }
-            res_rows = session.execute(RESERVATION_ROWS, params).all()
+            conn = session.connection()
+            res_rows = conn.execute(RESERVATION_ROWS, params).all()
             leg_rows: list[Any] = []
             if self.airspace:
                 params["cursor"] = "0" if cursor is None else str(cursor[1] % XID_WRAP)
-                leg_rows = list(session.execute(LEG_ROWS, params).all())
+                leg_rows = list(conn.execute(LEG_ROWS, params).all())
             with self.lock:
                 if full:
                     self._reset()

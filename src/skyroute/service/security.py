@@ -96,7 +96,7 @@ def authenticate(session: Session, token: str) -> tuple[int, str, bool] | None:
         .join(Operator, Operator.id == Token.operator_id)
         .where(Token.token_hash == digest, Token.revoked_s.is_(None))
     )
-    row = session.execute(query).first()
+    row = session.connection().execute(query).first()  # Core: no ORM compile step
     # The lookup is by hash; compare again in constant time anyway.
     if row is None or not hmac.compare_digest(row[0], digest):
         return None
