@@ -342,3 +342,28 @@ def same_reservations(
         g[0] == w[0] and g[1] == w[1] and abs(g[2] - w[2]) < 1e-6 and abs(g[3] - w[3]) < 1e-6
         for g, w in zip(sorted(got), sorted(want), strict=True)
     )
+
+
+def one_operator(url: str, grid_path: Path, attempts: int = 8) -> tuple[Any, Any, Any, int]:
+    """A migrated database with one operator, and the planning state of the grid network."""
+    from sqlalchemy.orm import sessionmaker
+
+    from skyroute.service.db import make_engine, write_session
+    from skyroute.service.migrate import upgrade
+    from skyroute.service.planning import PlanningState
+    from skyroute.service.security import create_token
+    from skyroute.service.settings import ServiceSettings
+    from skyroute.service.tables import Token
+
+    settings = ServiceSettings(
+        db_url=url, network=str(grid_path), distance_scale=GRID_SCALE, max_attempts=attempts
+    )
+    state = PlanningState.from_settings(settings)
+    engine = make_engine(url)
+    upgrade(engine)
+    sessions = sessionmaker(engine, expire_on_commit=False)
+    with write_session(sessions) as session:
+        create_token(session, "acme")
+    with sessions() as session:
+        operator_id = session.query(Token).one().operator_id
+    return state, engine, sessions, operator_id

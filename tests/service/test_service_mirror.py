@@ -9,20 +9,19 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
 
 import pytest
 from sqlalchemy import Engine, text
-from sqlalchemy.orm import Session, sessionmaker
+from sqlalchemy.orm import sessionmaker
 
 from skyroute.io.geojson import load_network
 from skyroute.model.crossings import find_crossings
 from skyroute.model.request import Request
-from skyroute.service.db import make_engine, read_session, write_session
+from skyroute.service.db import make_engine, read_session
 from skyroute.service.migrate import upgrade
 from skyroute.service.mirror import CalendarMirror
 
-from .support import GRID_SCALE, overlap_count
+from .support import GRID_SCALE, one_operator, overlap_count
 
 pytestmark = pytest.mark.xdist_group("service-store")
 
@@ -158,22 +157,31 @@ def test_held_stops_are_matched_when_read_back_evicted_by_a_rival_and_dropped(
     assert busy(mirror, "S00") == []
 
 
-def _state(url: str, grid_path: Path) -> tuple[Any, Engine, sessionmaker[Session], int]:
-    from skyroute.service.planning import PlanningState
-    from skyroute.service.security import create_token
-    from skyroute.service.settings import ServiceSettings
-    from skyroute.service.tables import Token
-
-    settings = ServiceSettings(db_url=url, network=str(grid_path), distance_scale=GRID_SCALE)
-    state = PlanningState.from_settings(settings)
-    engine = make_engine(url)
-    upgrade(engine)
-    sessions = sessionmaker(engine, expire_on_commit=False)
-    with write_session(sessions) as session:
-        create_token(session, "acme")
-    with sessions() as session:
-        operator_id = session.query(Token).one().operator_id
-    return state, engine, sessions, operator_id
+def test_a_plan_made_against_a_copy_is_adopted_only_if_nothing_took_its_pad_or_air(
+    engine: Engine, mirror: CalendarMirror
+) -> None:
+    sync(mirror, engine)
+    s00, s11 = mirror.network.index("S00"), mirror.network.index("S11")
+    k = mirror.network.segment_index(s00, mirror.network.index("S10"))
+    pads, _air = mirror.copy()
+    pads.reserve(s00, 0, T0, T0 + 100)  # a copy: the mirror does not see it
+    assert busy(mirror, "S00") == []
+    with engine.begin() as conn:  # meanwhile another worker commits on S00
+        conn.execute(RESERVE, {"b": "b4", "st": "S00", "a": T0 + 90, "z": T0 + 200})
+        conn.execute(LEG, {"b": "b4", "o": "S10", "t": "S00", "a": T0 + 300, "z": T0 + 330})
+    sync(mirror, engine)
+    assert mirror.adopt("b1", [(s00, 0, T0, T0 + 100)], None) is None
+    assert mirror.adopt("b2", [(s11, 0, T0, T0 + 100)], [(k, T0 + 310, T0 + 340)]) is None
+    assert busy(mirror, "S00") == [(90.0, 200.0)]  # nothing of either was added
+    assert busy(mirror, "S11") == []
+    assert legs(mirror) == [("b4", 300.0)]
+    epoch = mirror.adopt("b3", [(s11, 0, T0, T0 + 100)], [(k, T0 + 400, T0 + 430)])
+    assert epoch == mirror.epoch
+    assert busy(mirror, "S11") == [(0.0, 100.0)]
+    assert legs(mirror) == [("b3", 400.0), ("b4", 300.0)]
+    mirror.drop("b3", epoch)  # its write failed
+    assert busy(mirror, "S11") == []
+    assert legs(mirror) == [("b4", 300.0)]
 
 
 def test_two_workers_plan_around_each_other_and_a_cancellation(
@@ -185,7 +193,7 @@ def test_two_workers_plan_around_each_other_and_a_cancellation(
     from skyroute.service.planning import Order
 
     url = pg_database()
-    state, engine, sessions, operator_id = _state(url, grid_path)
+    state, engine, sessions, operator_id = one_operator(url, grid_path)
     one, two = (
         CalendarMirror(state.network, state.crossings, HEADWAY_S, horizon_s=1e12)
         for _ in range(2)

@@ -24,7 +24,7 @@ from skyroute.service.db import make_engine, write_session
 from skyroute.service.migrate import current_revision, head_revision, upgrade
 from skyroute.service.tables import PadReservation
 
-from .support import GRID_SCALE, overlap_count
+from .support import GRID_SCALE, one_operator, overlap_count
 
 pytestmark = pytest.mark.xdist_group("service-store")
 
@@ -186,27 +186,6 @@ def test_background_traffic_is_written_once_per_day(engine_url: str, grid_path: 
     assert overlap_count(engine_url) == 0
 
 
-def _one_operator(url: str, grid_path: Path, attempts: int = 8) -> tuple[Any, Any, Any, int]:
-    """A migrated database with one operator, and the planning state of the grid network."""
-    from skyroute.service.planning import PlanningState
-    from skyroute.service.security import create_token
-    from skyroute.service.settings import ServiceSettings
-    from skyroute.service.tables import Token
-
-    settings = ServiceSettings(
-        db_url=url, network=str(grid_path), distance_scale=GRID_SCALE, max_attempts=attempts
-    )
-    state = PlanningState.from_settings(settings)
-    engine = make_engine(url)
-    upgrade(engine)
-    sessions = sessionmaker(engine, expire_on_commit=False)
-    with write_session(sessions) as session:
-        create_token(session, "acme")
-    with sessions() as session:
-        operator_id = session.query(Token).one().operator_id
-    return state, engine, sessions, operator_id
-
-
 @pytest.mark.parametrize(
     ("kind", "mirrored"), [("sqlite", False), ("postgresql", False), ("postgresql", True)]
 )
@@ -234,7 +213,7 @@ def test_a_conflict_is_replanned_or_refused(
     from skyroute.service.planning import Order
 
     url = fresh(kind, tmp_path, request)
-    state, engine, sessions, operator_id = _one_operator(url, grid_path, attempts)
+    state, engine, sessions, operator_id = one_operator(url, grid_path, attempts)
     mirror = (
         CalendarMirror(state.network, state.crossings, state.settings.headway_s, horizon_s=1e12)
         if mirrored
@@ -295,7 +274,7 @@ def test_cancelling_is_refused_from_the_release_on(tmp_path: Path, grid_path: Pa
     from skyroute.service.planning import Order
 
     url = f"sqlite:///{tmp_path / 'store.db'}"
-    state, engine, sessions, operator_id = _one_operator(url, grid_path)
+    state, engine, sessions, operator_id = one_operator(url, grid_path)
     first = book(sessions, state, operator_id, Order(Request("a", "S00", "S22", T0, 0.5)))
     second = book(sessions, state, operator_id, Order(Request("b", "S00", "S22", T0, 0.5)))
     for now in (T0, T0 + 1.0):

@@ -153,6 +153,10 @@ class DatabaseAirspace:
         self.calendar.book(owner, legs)
         self._new += [(owner, k, d0, d1) for k, d0, d1 in legs]
 
+    def new_legs(self) -> list[tuple[int, float, float]]:
+        """The flights not yet written: ``(segment, depart_s, arrive_s)`` each."""
+        return [(k, d0, d1) for _owner, k, d0, d1 in self._new]
+
     def write(self, session: Session) -> int:
         """Insert the new legs and their intervals in ``session``'s transaction; returns the
         number of legs.

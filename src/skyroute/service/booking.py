@@ -237,31 +237,30 @@ def book(
                 booking = _plan_booking(state, operator_id, order, idempotency_key, calendar, air)
             else:
                 assert mirror is not None
-                with mirror.lock:
-                    lap("lock")
-                    epoch = mirror.epoch
-                    calendar = DatabasePadCalendar(
-                        None, state.network, booking_id=booking_id, memory=mirror.pads
+                pads, flights = mirror.copy()
+                lap("lock")
+                calendar = DatabasePadCalendar(
+                    None, state.network, booking_id=booking_id, memory=pads
+                )
+                air = (
+                    DatabaseAirspace(
+                        None,
+                        state.network,
+                        state.crossings,
+                        state.settings.headway_s,
+                        calendar=flights,
                     )
-                    air = (
-                        DatabaseAirspace(
-                            None,
-                            state.network,
-                            state.crossings,
-                            state.settings.headway_s,
-                            calendar=mirror.air,
-                        )
-                        if mirror.airspace
-                        else None
-                    )
-                    try:
-                        booking = _plan_booking(
-                            state, operator_id, order, idempotency_key, calendar, air
-                        )
-                    except BaseException:
-                        calendar.forget()  # nothing of a refused plan stays in the mirror
-                        raise
-                    mirror.hold(booking_id, calendar.new_stops(), air is not None)
+                    if mirror.airspace
+                    else None
+                )
+                booking = _plan_booking(state, operator_id, order, idempotency_key, calendar, air)
+                stops = [stop for _mem_id, stop in calendar.new_stops()]
+                adopted = mirror.adopt(booking_id, stops, None if air is None else air.new_legs())
+                if adopted is None:  # a booking read or planned meanwhile took a pad or air
+                    lap("plan")
+                    last = "overlap"
+                    continue
+                epoch = adopted
             lap("plan")
             with write_session(factory) as session:
                 lap("lock")

@@ -157,11 +157,6 @@ class DatabasePadCalendar:
             for mem_id, row in self._new.items()
         ]
 
-    def forget(self) -> None:
-        """Release the reservations not yet written from the calendar (a failed plan)."""
-        for mem_id in list(self._new):
-            self.release(mem_id)
-
     def pending(self) -> list[dict[str, Any]]:
         """The reservations :meth:`write` will insert, as column values, by start."""
         return sorted(self._new.values(), key=lambda row: (row["start_s"], row["station"]))

@@ -281,6 +281,37 @@ class CalendarMirror:
             self.air.book(owner, legs, check=False)
         return True
 
+    def copy(self) -> tuple[MemoryPadCalendar, MemoryAirspaceCalendar]:
+        """Independent copies of the calendars to plan against without holding :attr:`lock`
+        (copying the sorted lists costs far less than building them from rows)."""
+        with self.lock:
+            return self.pads.copy(), self.air.copy()
+
+    def adopt(
+        self,
+        booking_id: str,
+        stops: Iterable[Held],
+        legs: list[tuple[int, float, float]] | None,
+    ) -> int | None:
+        """Add a booking planned against a :meth:`copy` to the calendars, checked, and hold
+        it until it is committed; returns the epoch to :meth:`drop` it from, or None (nothing
+        added) if a row read or a booking held since the copy overlaps one of its stops, or
+        one of its flights (``legs``: ``(segment, depart_s, arrive_s)``) meets a booked one.
+        """
+        with self.lock:
+            added: list[tuple[int, Held]] = []
+            try:
+                for stop in stops:
+                    added.append((self.pads.reserve(*stop, booking_id).id, stop))
+                if legs:
+                    self.air.book(booking_id, legs)  # checked; adds nothing if one meets
+            except ValidationError:
+                for mem_id, _stop in added:
+                    self.pads.release(mem_id)
+                return None
+            self.hold(booking_id, added, legs is not None)
+            return self.epoch
+
     def hold(self, booking_id: str, stops: Iterable[tuple[int, Held]], flights: bool) -> None:
         """Record a booking's stops (memory ids and what they hold) and, if ``flights``, its
         flights, just added to the calendars and not yet committed. Call under :attr:`lock`."""
