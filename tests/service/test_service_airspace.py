@@ -13,8 +13,8 @@ from skyroute.model.request import Request
 from skyroute.service.db import make_engine
 from skyroute.service.migrate import upgrade
 
-from .support import airspace_conflicts, interval_conflicts, overlap_count
-from .test_service_store import T0, _one_operator, fresh
+from .support import airspace_conflicts, interval_conflicts, one_operator, overlap_count
+from .test_service_store import T0, fresh
 
 pytestmark = pytest.mark.xdist_group("service-store")
 
@@ -97,7 +97,7 @@ def test_head_on_and_crossing_bookings_are_planned_apart(
     from skyroute.service.planning import Order
 
     url = fresh(kind, tmp_path, request)
-    state, engine, sessions, operator_id = _one_operator(url, grid_path)
+    state, engine, sessions, operator_id = one_operator(url, grid_path)
     coords = {sid: (float(x), float(y)) for sid, x, y in _lonlat(grid_path)}
     made: dict[str, Any] = {}
     pairs = [("S00", "S10", "S10", "S00"), ("S00", "S11", "S10", "S01")]
