@@ -6,6 +6,7 @@ the mirror's own reading of them.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -217,3 +218,30 @@ def test_two_workers_plan_around_each_other_and_a_cancellation(
     assert {(r.station, r.pad, r.start_s) for r in again.booking.reservations} == held[0]
     engine.dispose()
     assert overlap_count(url) == 0
+
+
+def test_a_shared_airspace_copy_and_its_source_each_see_only_their_own_legs(
+    grid_path: Path,
+) -> None:
+    from skyroute.service.mirror import SharedAirspace
+
+    net = load_network(grid_path).scaled(GRID_SCALE)
+    source = SharedAirspace.empty(net, find_crossings(net), HEADWAY_S)
+    # S00 -> S11 crosses S10 -> S01 mid-square: both legs use the crossing's point list
+    diagonal = net.segment_index(net.index("S00"), net.index("S11"))
+    other = net.segment_index(net.index("S10"), net.index("S01"))
+    source.book("a", [(diagonal, T0, T0 + 60)])
+    copy = source.share()
+    copy.book("b", [(diagonal, T0 + 100, T0 + 160)])
+    source.book("c", [(other, T0 + 300, T0 + 360), (diagonal, T0 + 200, T0 + 260)])
+
+    def owners(air: SharedAirspace) -> list[str]:
+        a, b = min(diagonal_ends), max(diagonal_ends)
+        return sorted(o for *_t, o in air.corridor_passes(a, b, -math.inf, math.inf))
+
+    diagonal_ends = (net.index("S00"), net.index("S11"))
+    assert owners(source) == ["a", "c"]
+    assert owners(copy) == ["a", "b"]
+    s00 = net.index("S00")
+    assert [o for _t, o in copy.point_passes(s00, -math.inf, math.inf)] == ["a", "b"]
+    assert [o for _t, o in source.point_passes(s00, -math.inf, math.inf)] == ["a", "c"]

@@ -36,6 +36,7 @@ import logging
 import math
 import threading
 import time
+from collections import defaultdict
 from collections.abc import Iterable
 from typing import Any
 
@@ -43,7 +44,7 @@ from sqlalchemy import text
 from sqlalchemy.orm import Session
 
 from skyroute.errors import ValidationError
-from skyroute.model.airspace import MemoryAirspaceCalendar
+from skyroute.model.airspace import BookedLeg, MemoryAirspaceCalendar
 from skyroute.model.crossings import Crossings
 from skyroute.model.network import Network
 from skyroute.model.pads import MemoryPadCalendar
@@ -76,6 +77,51 @@ LEG_ROWS = text(
 
 Held = tuple[int, int, float, float]
 """A held stop in the mirror's pad calendar: ``(station index, pad, start_s, end_s)``."""
+
+
+class SharedAirspace(MemoryAirspaceCalendar):
+    """An airspace calendar whose sorted lists may be shared with copies: copy on write.
+
+    Copying every corridor's and point's list for each booking cost a quarter of a booking's
+    CPU with a few hundred booked flights, while a booking adds only its few legs. A
+    :meth:`share` gives a copy that shares every list; from then on either side copies a
+    list before it first inserts into it, so each sees only its own changes.
+    (:meth:`~MemoryAirspaceCalendar.release` builds new lists and never writes a shared one.)
+    """
+
+    _mine: set[tuple[str, object]]
+    """The lists this calendar may write in place (``("corridor", key)``, ``("point", p)``)."""
+
+    @classmethod
+    def empty(cls, network: Network, crossings: Crossings, headway_s: float) -> SharedAirspace:
+        """An empty calendar."""
+        out = cls(network, crossings, headway_s)
+        out._mine = set()
+        return out
+
+    def share(self) -> SharedAirspace:
+        """A copy sharing this calendar's lists; neither writes them in place from now on."""
+        other = SharedAirspace.empty(self.network, self.crossings, self.headway_s)
+        other._corridor = defaultdict(list, self._corridor)
+        other._points = defaultdict(list, self._points)
+        other._longest = dict(self._longest)
+        other._legs = dict(self._legs)  # book() gives a new owner a list of its own
+        self._mine.clear()
+        return other
+
+    def _insert(self, leg: BookedLeg) -> None:
+        seg = self.network.segments
+        u, v = int(seg.src[leg.segment]), int(seg.dst[leg.segment])
+        key = (min(u, v), max(u, v))
+        if ("corridor", key) not in self._mine:
+            self._corridor[key] = list(self._corridor.get(key, ()))
+            self._mine.add(("corridor", key))
+        crossed = self.crossings.on(leg.segment, self.network.n_stations)
+        for point in [u, v, *(p for p, _f in crossed)]:
+            if ("point", point) not in self._mine:
+                self._points[point] = list(self._points.get(point, ()))
+                self._mine.add(("point", point))
+        super()._insert(leg)
 
 
 class CalendarMirror:
@@ -130,7 +176,7 @@ class CalendarMirror:
     def _reset(self) -> None:
         """Empty calendars, to be filled by a full load at the next :meth:`sync`."""
         self.pads = MemoryPadCalendar.for_network(self.network.pads)
-        self.air = MemoryAirspaceCalendar(self.network, self.crossings, self.headway_s)
+        self.air = SharedAirspace.empty(self.network, self.crossings, self.headway_s)
         self.epoch += 1
         self._rows: dict[int, int | None] = {}  # reservation row -> memory id (None: not held)
         self._legs: dict[int, bool] = {}  # leg row -> live
@@ -283,9 +329,10 @@ class CalendarMirror:
 
     def copy(self) -> tuple[MemoryPadCalendar, MemoryAirspaceCalendar]:
         """Independent copies of the calendars to plan against without holding :attr:`lock`
-        (copying the sorted lists costs far less than building them from rows)."""
+        (copying the pads' sorted lists costs far less than building them from rows; the
+        airspace's are shared until written, :class:`SharedAirspace`)."""
         with self.lock:
-            return self.pads.copy(), self.air.copy()
+            return self.pads.copy(), self.air.share()
 
     def adopt(
         self,
