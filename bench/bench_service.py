@@ -7,9 +7,11 @@ embedded network is booked, and on PostgreSQL pgbench runs one booking's transac
 (:data:`PGBENCH_SCRIPT`) on a fresh database with the same schema, with as many clients, in
 the same run: the ratio is the share of what the database allows that the service reaches.
 The server's CPU per booking is the CPU time of its processes over the run (``/proc``) divided
-by the bookings. Bounded: a fixed number of bookings per run, a time limit per client, a fixed
-pgbench duration. Each database is served twice, with airspace reservations on (bookings
-planned around the booked flights, their legs and intervals written) and off
+by the bookings; the client's is this process's CPU time over the run (the load generator, on
+the same cores) divided by the bookings. Bounded: a fixed number of bookings per run, a time
+limit per client, a fixed pgbench duration. Each database is served twice, with airspace
+reservations on (bookings planned around the booked flights, their legs and intervals
+written) and off
 (``--no-airspace``, pads only), so the two rows of a client count compare the cost of the
 airspace in the same run. The in-process line plans and commits a stream in one process against an
 in-memory calendar (:func:`skyroute.simulation.simulator.commit`), with the same planner.
@@ -169,13 +171,15 @@ def _load(
                                 parts.setdefault(name, []).append(float(dur))
 
     threads = [threading.Thread(target=worker) for _ in range(clients)]
+    cpu0 = time.process_time()  # this process does nothing else meanwhile
     t0 = time.perf_counter()
     for th in threads:
         th.start()
     for th in threads:
         th.join()
     wall = time.perf_counter() - t0
-    return {"latency": latency, "parts": parts, "statuses": statuses, "wall": wall}
+    cpu = time.process_time() - cpu0
+    return {"latency": latency, "parts": parts, "statuses": statuses, "wall": wall, "cpu": cpu}
 
 
 def _databases(tmp: Path) -> list[tuple[str, Any]]:
@@ -306,6 +310,7 @@ def run(quick: bool = False, airspace: tuple[bool, ...] = (True, False)) -> str:
                                 pct(lat, 50),
                                 pct(lat, 99),
                                 1000.0 * cpu / max(1, len(lat)),
+                                1000.0 * out["cpu"] / max(1, len(lat)),
                                 med.get("read", float("nan")),
                                 med.get("plan", float("nan")),
                                 med.get("write", float("nan")),
@@ -329,6 +334,7 @@ def run(quick: bool = False, airspace: tuple[bool, ...] = (True, False)) -> str:
         "p50 ms",
         "p99 ms",
         "server CPU ms",
+        "client CPU ms",
         "read ms",
         "plan ms",
         "write ms",
