@@ -232,8 +232,9 @@ def test_a_shared_airspace_copy_and_its_source_each_see_only_their_own_legs(
     other = net.segment_index(net.index("S10"), net.index("S01"))
     source.book("a", [(diagonal, T0, T0 + 60)])
     copy = source.share()
-    copy.book("b", [(diagonal, T0 + 100, T0 + 160)])
+    # the source writes the shared lists first, then the copy
     source.book("c", [(other, T0 + 300, T0 + 360), (diagonal, T0 + 200, T0 + 260)])
+    copy.book("b", [(diagonal, T0 + 100, T0 + 160)])
 
     def owners(air: SharedAirspace) -> list[str]:
         a, b = min(diagonal_ends), max(diagonal_ends)
