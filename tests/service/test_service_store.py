@@ -24,7 +24,7 @@ from skyroute.service.db import make_engine, write_session
 from skyroute.service.migrate import current_revision, head_revision, upgrade
 from skyroute.service.tables import PadReservation
 
-from .support import GRID_SCALE, overlap_count
+from .support import GRID_SCALE, one_operator, overlap_count
 
 pytestmark = pytest.mark.xdist_group("service-store")
 
@@ -186,31 +186,13 @@ def test_background_traffic_is_written_once_per_day(engine_url: str, grid_path: 
     assert overlap_count(engine_url) == 0
 
 
-def _one_operator(url: str, grid_path: Path, attempts: int = 8) -> tuple[Any, Any, Any, int]:
-    """A migrated database with one operator, and the planning state of the grid network."""
-    from skyroute.service.planning import PlanningState
-    from skyroute.service.security import create_token
-    from skyroute.service.settings import ServiceSettings
-    from skyroute.service.tables import Token
-
-    settings = ServiceSettings(
-        db_url=url, network=str(grid_path), distance_scale=GRID_SCALE, max_attempts=attempts
-    )
-    state = PlanningState.from_settings(settings)
-    engine = make_engine(url)
-    upgrade(engine)
-    sessions = sessionmaker(engine, expire_on_commit=False)
-    with write_session(sessions) as session:
-        create_token(session, "acme")
-    with sessions() as session:
-        operator_id = session.query(Token).one().operator_id
-    return state, engine, sessions, operator_id
-
-
-@pytest.mark.parametrize("kind", ["sqlite", "postgresql"])
+@pytest.mark.parametrize(
+    ("kind", "mirrored"), [("sqlite", False), ("postgresql", False), ("postgresql", True)]
+)
 @pytest.mark.parametrize("attempts", [1, 2])
 def test_a_conflict_is_replanned_or_refused(
     kind: str,
+    mirrored: bool,
     attempts: int,
     tmp_path: Path,
     request: pytest.FixtureRequest,
@@ -222,13 +204,21 @@ def test_a_conflict_is_replanned_or_refused(
     The booking plans against a snapshot without the other's row, its write waits for the
     other transaction (PostgreSQL: the row lock; SQLite: the write lock), then the schema's
     guard refuses it (the exclusion constraint; the trigger); with one attempt it is refused
-    (503 in the API), with two it is planned again against the new state.
+    (503 in the API), with two it is planned again against the new state. ``mirrored``: the
+    booking plans against a worker's calendar mirror, which read the database while the
+    rival's transaction was open, so the re-plan must find the rival's row committed since.
     """
     from skyroute.service.booking import BookingConflict, book
+    from skyroute.service.mirror import CalendarMirror
     from skyroute.service.planning import Order
 
     url = fresh(kind, tmp_path, request)
-    state, engine, sessions, operator_id = _one_operator(url, grid_path, attempts)
+    state, engine, sessions, operator_id = one_operator(url, grid_path, attempts)
+    mirror = (
+        CalendarMirror(state.network, state.crossings, state.settings.headway_s, horizon_s=1e12)
+        if mirrored
+        else None
+    )
     order = Order(Request("x", "S00", "S22", T0, 0.5))
     alone = state.plan(order, MemoryPadCalendar.for_network(state.network.pads))
     stop = alone.stops[0]
@@ -265,9 +255,9 @@ def test_a_conflict_is_replanned_or_refused(
     try:
         if attempts == 1:
             with pytest.raises(BookingConflict, match="after 1 attempts"):
-                book(sessions, state, operator_id, order)
+                book(sessions, state, operator_id, order, mirror=mirror)
         else:
-            result = book(sessions, state, operator_id, order)
+            result = book(sessions, state, operator_id, order, mirror=mirror)
             assert result.attempts == 2
             held = [(r.station, r.pad, r.start_s) for r in result.booking.reservations]
             assert (stop.station, stop.pad, stop.charge_start_s) not in held
@@ -284,7 +274,7 @@ def test_cancelling_is_refused_from_the_release_on(tmp_path: Path, grid_path: Pa
     from skyroute.service.planning import Order
 
     url = f"sqlite:///{tmp_path / 'store.db'}"
-    state, engine, sessions, operator_id = _one_operator(url, grid_path)
+    state, engine, sessions, operator_id = one_operator(url, grid_path)
     first = book(sessions, state, operator_id, Order(Request("a", "S00", "S22", T0, 0.5)))
     second = book(sessions, state, operator_id, Order(Request("b", "S00", "S22", T0, 0.5)))
     for now in (T0, T0 + 1.0):

@@ -98,19 +98,29 @@ class DatabaseAirspace:
         Headway between two drones [s].
     since_s
         Only legs that can still meet a flight departing after this time are read [s].
+    calendar
+        A calendar to plan against and book in instead of reading the table (a worker's
+        :class:`~skyroute.service.mirror.CalendarMirror`; ``session`` is then not read).
     """
 
     def __init__(
         self,
-        session: Session,
+        session: Session | None,
         network: Network,
         crossings: Crossings,
         headway_s: float,
         since_s: float = -math.inf,
+        *,
+        calendar: MemoryAirspaceCalendar | None = None,
     ) -> None:
         self.network = network
-        self.calendar = MemoryAirspaceCalendar(network, crossings, headway_s)
         self._new: list[tuple[str, int, float, float]] = []
+        if calendar is not None:
+            self.calendar = calendar
+            return
+        if session is None:
+            raise ValueError("session: needed to read the booked legs (or give calendar)")
+        self.calendar = MemoryAirspaceCalendar(network, crossings, headway_s)
         table = AirspaceLeg.__table__.c
         query = select(table.booking_id, table.origin, table.target, table.depart_s, table.arrive_s)
         query = query.where(table.cancelled.is_(False))
@@ -118,7 +128,7 @@ class DatabaseAirspace:
             query = query.where(table.arrive_s > since_s - headway_s)
         index = {sid: k for k, sid in enumerate(network.ids)}
         owners: dict[str, list[tuple[int, float, float]]] = {}
-        for owner, origin, target, depart_s, arrive_s in session.execute(query):
+        for owner, origin, target, depart_s, arrive_s in session.connection().execute(query):
             u, v = index.get(origin), index.get(target)
             k = -1 if u is None or v is None else network.segment_index(u, v)
             if k < 0:  # a leg of another network cannot meet this one's flights
@@ -144,6 +154,10 @@ class DatabaseAirspace:
         self.calendar.book(owner, legs)
         self._new += [(owner, k, d0, d1) for k, d0, d1 in legs]
 
+    def new_legs(self) -> list[tuple[int, float, float]]:
+        """The flights not yet written: ``(segment, depart_s, arrive_s)`` each."""
+        return [(k, d0, d1) for _owner, k, d0, d1 in self._new]
+
     def write(self, session: Session) -> int:
         """Insert the new legs and their intervals in ``session``'s transaction; returns the
         number of legs.
@@ -166,8 +180,9 @@ class DatabaseAirspace:
             )
             intervals += interval_rows(net, cal.crossings, cal.headway_s, owner, k, d0, d1)
         if legs:
-            session.execute(insert(AirspaceLeg), legs)
-            session.execute(insert(AirspaceInterval), intervals)
+            conn = session.connection()  # Core statements, not the ORM's bulk path
+            conn.execute(insert(AirspaceLeg), legs)
+            conn.execute(insert(AirspaceInterval), intervals)
         self._new.clear()
         return len(legs)
 

@@ -35,6 +35,7 @@ from skyroute.model.request import Request
 from skyroute.service.airspace import DatabaseAirspace
 from skyroute.service.calendar import DatabasePadCalendar
 from skyroute.service.db import read_session, write_session
+from skyroute.service.mirror import CalendarMirror
 from skyroute.service.planning import Order, PlanningState
 from skyroute.service.tables import AirspaceInterval, AirspaceLeg, Booking, PadReservation
 from skyroute.simulation.simulator import commit
@@ -137,6 +138,13 @@ def _conflict_kind(error: sa_exc.DBAPIError) -> str:
 
 
 def _find_by_key(session: Session, operator_id: int, key: str) -> Booking | None:
+    """The operator's booking made with Idempotency-Key ``key``, if any (a Core probe first:
+    most keys are new, and loading through the ORM costs more CPU than the query)."""
+    probe = select(Booking.id).where(
+        Booking.operator_id == operator_id, Booking.idempotency_key == key
+    )
+    if session.connection().execute(probe).first() is None:
+        return None
     return session.scalar(
         select(Booking)
         .options(selectinload(Booking.reservations))
@@ -174,9 +182,16 @@ def book(
     operator_id: int,
     order: Order,
     idempotency_key: str | None = None,
+    mirror: CalendarMirror | None = None,
 ) -> BookResult:
     """Plan against a snapshot, then write the booking in one short transaction; re-plan
     when the database's guard refuses the write.
+
+    Parameters
+    ----------
+    mirror
+        The worker's calendar mirror (PostgreSQL), brought up to date and planned against
+        instead of reading every live row (None: read them into a snapshot).
 
     Raises
     ------
@@ -201,8 +216,10 @@ def book(
             spent[name] += (now - mark) * 1000.0
             mark = now
 
+        booking_id = uuid.uuid4().hex
+        epoch = -1
+        snapshot: tuple[DatabasePadCalendar, DatabaseAirspace | None] | None = None
         try:
-            booking_id = uuid.uuid4().hex
             with read_session(factory, snapshot=False) as session:
                 if idempotency_key is not None:
                     found = _find_by_key(session, operator_id, idempotency_key)
@@ -210,52 +227,40 @@ def book(
                         _same_order(found, order, idempotency_key)
                         session.expunge_all()  # kept loaded past the read's rollback
                         return BookResult(found, False, attempt, spent)
+                if mirror is not None:
+                    mirror.sync(session)
+                else:
+                    snapshot = _read_snapshot(session, state, order, booking_id)
+            lap("read")
+            if snapshot is not None:
+                calendar, air = snapshot
+                booking = _plan_booking(state, operator_id, order, idempotency_key, calendar, air)
+            else:
+                assert mirror is not None
+                pads, flights = mirror.copy()
+                lap("lock")
                 calendar = DatabasePadCalendar(
-                    session, state.network, since_s=order.request.release_s, booking_id=booking_id
+                    None, state.network, booking_id=booking_id, memory=pads
                 )
                 air = (
                     DatabaseAirspace(
-                        session,
+                        None,
                         state.network,
                         state.crossings,
                         state.settings.headway_s,
-                        since_s=order.request.release_s,
+                        calendar=flights,
                     )
-                    if state.settings.airspace
+                    if mirror.airspace
                     else None
                 )
-            lap("read")
-            request = Request(
-                booking_id,
-                order.request.source,
-                order.request.destination,
-                order.request.release_s,
-                order.request.payload_kg,
-            )
-            plan = state.plan(
-                Order(request, order.planner, order.charging),
-                calendar,
-                None if air is None else air.calendar,
-            )
-            if not plan.delivered:
-                raise Undeliverable(plan)
-            commit(calendar, state.network, plan)  # the stops' reservations, still in memory
-            if air is not None:
-                air.book(plan)  # its flights, checked against the snapshot, still in memory
-            booking = Booking(
-                id=booking_id,
-                operator_id=operator_id,
-                idempotency_key=idempotency_key,
-                status="booked",
-                source=request.source,
-                destination=request.destination,
-                payload_kg=request.payload_kg,
-                release_s=request.release_s,
-                planner=order.planner,
-                charging=order.charging,
-                plan_json=json.dumps(plan.to_dict()),
-                created_s=time.time(),
-            )
+                booking = _plan_booking(state, operator_id, order, idempotency_key, calendar, air)
+                stops = [stop for _mem_id, stop in calendar.new_stops()]
+                adopted = mirror.adopt(booking_id, stops, None if air is None else air.new_legs())
+                if adopted is None:  # a booking read or planned meanwhile took a pad or air
+                    lap("plan")
+                    last = "overlap"
+                    continue
+                epoch = adopted
             lap("plan")
             with write_session(factory) as session:
                 lap("lock")
@@ -264,18 +269,95 @@ def book(
             return BookResult(booking, True, attempt, spent)
         except sa_exc.DBAPIError as error:
             lap("write")
+            if mirror is not None and epoch >= 0:
+                mirror.drop(booking_id, epoch)
             kind = _conflict_kind(error)
             if not kind:
                 raise
             last = kind
             if kind == "busy":
                 time.sleep(min(0.05 * attempt, 0.5))
+        except BaseException:
+            if mirror is not None and epoch >= 0:
+                mirror.drop(booking_id, epoch)
+            raise
     reason = {
         "overlap": "concurrent bookings took the pads or the airspace on every re-plan",
         "busy": "the database stayed locked",
         "idempotency": "a concurrent request with the same Idempotency-Key did not finish",
     }.get(last, "conflicts")
     raise BookingConflict(f"booking not committed after {attempts} attempts: {reason}; retry")
+
+
+def _read_snapshot(
+    session: Session, state: PlanningState, order: Order, booking_id: str
+) -> tuple[DatabasePadCalendar, DatabaseAirspace | None]:
+    """The live reservations (and booked legs) that can delay ``order``, read in ``session``."""
+    calendar = DatabasePadCalendar(
+        session, state.network, since_s=order.request.release_s, booking_id=booking_id
+    )
+    air = (
+        DatabaseAirspace(
+            session,
+            state.network,
+            state.crossings,
+            state.settings.headway_s,
+            since_s=order.request.release_s,
+        )
+        if state.settings.airspace
+        else None
+    )
+    return calendar, air
+
+
+def _plan_booking(
+    state: PlanningState,
+    operator_id: int,
+    order: Order,
+    idempotency_key: str | None,
+    calendar: DatabasePadCalendar,
+    air: DatabaseAirspace | None,
+) -> Booking:
+    """Plan ``order`` against the calendars, reserve its stops and flights in them (in memory,
+    to be written) and return its booking row (id: the calendar's booking id).
+
+    Raises
+    ------
+    Undeliverable
+        If no plan delivers it (nothing is reserved).
+    """
+    assert calendar.booking_id is not None
+    request = Request(
+        calendar.booking_id,
+        order.request.source,
+        order.request.destination,
+        order.request.release_s,
+        order.request.payload_kg,
+    )
+    plan = state.plan(
+        Order(request, order.planner, order.charging),
+        calendar,
+        None if air is None else air.calendar,
+    )
+    if not plan.delivered:
+        raise Undeliverable(plan)
+    commit(calendar, state.network, plan)  # the stops' reservations, still in memory
+    if air is not None:
+        air.book(plan)  # its flights, checked against the calendar, still in memory
+    return Booking(
+        id=request.id,
+        operator_id=operator_id,
+        idempotency_key=idempotency_key,
+        status="booked",
+        source=request.source,
+        destination=request.destination,
+        payload_kg=request.payload_kg,
+        release_s=request.release_s,
+        planner=order.planner,
+        charging=order.charging,
+        plan_json=json.dumps(plan.to_dict()),
+        created_s=time.time(),
+    )
 
 
 def write_booking(
@@ -292,7 +374,9 @@ def write_booking(
     ``reservations`` filled from the rows written.
     """
     values = {c.key: getattr(booking, c.key) for c in Booking.__table__.columns}
-    session.execute(insert(Booking), [values])
+    # Core statements on the session's connection: the ORM's bulk path costs more CPU than
+    # the database's work for these few rows.
+    session.connection().execute(insert(Booking), [values])
     rows = calendar.write(session)
     booking.reservations = [PadReservation(**row) for row in rows]
     if airspace is not None:
