@@ -37,6 +37,7 @@ from skyroute.model.charging import LinearCharging
 from skyroute.model.drones import DroneSpec, get_drone
 from skyroute.model.evaluate import Context
 from skyroute.model.geo import LocalProjection
+from skyroute.model.levels import levelled
 from skyroute.model.network import Network
 from skyroute.model.pads import MemoryPadCalendar
 from skyroute.model.plan import Flight, Plan
@@ -94,6 +95,8 @@ class Case:
     pads: MemoryPadCalendar
     booked: list[BookedFlight]
     request: Request
+    levels: int | None = None
+    """Flight levels flown (``net`` carries them; the brute force is told the count)."""
 
     def context(self) -> Context:
         air = MemoryAirspaceCalendar.for_network(self.net, headway_s=H)
@@ -107,7 +110,8 @@ class Case:
     def oracle(self, charging: str = "full", max_legs: int = 5,
                max_nodes: int | None = None) -> AirResult:
         ctx = Context(self.net, self.drone, self.wind, calendar=self.pads.copy())
-        return brute_force(ctx, self.request, self.booked, H, charging, max_legs, max_nodes)
+        return brute_force(ctx, self.request, self.booked, H, charging, max_legs, max_nodes,
+                           self.levels)
 
     def library(self, charging: str = "full") -> Plan:
         return OptimalPlanner(charging=charging).plan(self.context(), self.request)
@@ -116,7 +120,7 @@ class Case:
 def plan_problems(case: Case, plan: Plan) -> list[str]:
     """What is wrong with a delivered plan under the model: conflicts with booked flights,
     reserved pads, waits in the air, a start before the release."""
-    out = plan_conflicts(case.net, plan.flights, case.booked, H)
+    out = plan_conflicts(case.net, plan.flights, case.booked, H, levels=case.levels)
     legs = plan.legs
     if plan.flights and plan.flights[0].depart_s < case.request.release_s - 1e-9:
         out.append("takes off before the release")
@@ -394,11 +398,11 @@ def random_wind(rng: np.random.Generator, release: float, series: bool) -> Wind:
 
 def add_bookings(rng: np.random.Generator, net: Network, req: Request,
                  flights: Sequence[tuple[int, float, float]], booked: list[BookedFlight],
-                 n: int) -> None:
+                 n: int, levels: int | None = None) -> None:
     """Add up to ``n`` booked flights (one or two legs each) clear of ``booked``: head-on and
     same-direction flights on the corridors of ``flights`` (a plan's legs) timed to meet
     them, flights over their crossings and stations, and flights at random."""
-    geom = AirGeometry(net)
+    geom = AirGeometry(net, levels)
     passes = [(k, t0, t1 - t0) for k, t0, t1 in flights]
     seg = net.segments
     reverse = {(int(seg.src[k]), int(seg.dst[k])): k for k in range(net.n_segments)}
@@ -457,8 +461,10 @@ def random_pads(rng: np.random.Generator, net: Network, release: float) -> Memor
     return pads
 
 
-def random_case(seed: int, *, series: bool, charge_s: float | None = None) -> Case:
-    """A seeded instance; segments take 20-70 % of the usable battery."""
+def random_case(seed: int, *, series: bool, charge_s: float | None = None,
+                levels: int | None = None) -> Case:
+    """A seeded instance; segments take 20-70 % of the usable battery; ``levels``: flown on
+    that many flight levels (docs/model.md, "Flight levels")."""
     rng = np.random.default_rng(seed)
     net = random_network(rng)
     drone = M100
@@ -470,7 +476,7 @@ def random_case(seed: int, *, series: bool, charge_s: float | None = None) -> Ca
     probe = Context(net, drone, wind)
     energy = np.median([probe.segment(payload, release, k)[1] for k in range(net.n_segments)])
     frac = float(rng.uniform(0.2, 0.7))
-    net = net.scaled(frac * drone.usable_j / float(energy))
+    net = levelled(net.scaled(frac * drone.usable_j / float(energy)), levels)
     dst = int(rng.choice(np.flatnonzero(net.pads >= 1)))  # a destination needs a pad
     others = [v for v in range(net.n_stations) if v != dst]
     if rng.random() < 0.6:  # the station farthest from the destination, for longer trips
@@ -478,12 +484,12 @@ def random_case(seed: int, *, series: bool, charge_s: float | None = None) -> Ca
     src = int(rng.choice(others))
     req = Request(f"r{seed}", net.ids[int(src)], net.ids[int(dst)], release, payload)
     pads = random_pads(rng, net, release)
-    case = Case(net, drone, wind, pads, [], req)
+    case = Case(net, drone, wind, pads, [], req, levels)
     # Rounds of bookings that meet the best plan around the flights booked so far.
     for _ in range(int(rng.integers(1, 4))):
         best = case.oracle(max_legs=4)
-        add_bookings(rng, net, req, best.flights, case.booked, int(rng.integers(2, 6)))
-    add_bookings(rng, net, req, [], case.booked, int(rng.integers(0, 4)))
+        add_bookings(rng, net, req, best.flights, case.booked, int(rng.integers(2, 6)), levels)
+    add_bookings(rng, net, req, [], case.booked, int(rng.integers(0, 4)), levels)
     return case
 
 
@@ -563,6 +569,43 @@ def test_random_full_charging(seed: int) -> None:
 @pytest.mark.parametrize("seed", seeds(PARTIAL_SEEDS, "partial"))
 def test_random_partial_charging(seed: int) -> None:
     check_outcome(outcome(seed, "partial"))
+
+
+LEVEL_SEEDS = range(3000, 3040)
+"""Full charging on 1 to 4 flight levels (``1 + seed % 4``), a wind series every other four."""
+
+
+@functools.cache
+def level_outcome(seed: int) -> Outcome:
+    case = random_case(seed, series=(seed // 4) % 2 == 1, levels=1 + seed % 4)
+    try:
+        brute: AirResult | None = case.oracle("full", max_nodes=MAX_NODES)
+    except BudgetExceeded:
+        brute = None
+    return Outcome(case, brute, case.library("full"))
+
+
+@pytest.mark.xdist_group("airspace-oracle")
+@pytest.mark.parametrize("seed", LEVEL_SEEDS)
+def test_random_levels(seed: int) -> None:
+    # the brute force assigns the sectors, corridors and crossing points of the levels itself
+    check_outcome(level_outcome(seed))
+
+
+@pytest.mark.xdist_group("airspace-oracle")
+def test_random_levels_family_exercises_the_levels() -> None:
+    # Rules that ignored the levels (one corridor for both directions, crossings by the
+    # rooftop bands) would forbid some plans the levels allow: on some instances the brute
+    # force told nothing of the levels delivers later, or finds conflicts in optimal's plan.
+    differ = 0
+    for seed in LEVEL_SEEDS:
+        o = level_outcome(seed)
+        if o.case.levels == 1 or o.brute is None or not o.plan.delivered:
+            continue
+        blind = dataclasses.replace(o.case, levels=None)
+        if plan_problems(blind, o.plan):
+            differ += 1
+    assert differ >= 3
 
 
 @pytest.mark.xdist_group("airspace-oracle")

@@ -87,6 +87,16 @@ class BookedFlight:
     arrive_s: float
 
 
+def sector(a: tuple[float, float], b: tuple[float, float], levels: int) -> int:
+    """Level of the track from ``a`` to ``b`` (projected east, north [m]) among ``levels``
+    heading sectors: the compass track clockwise from north, sectors half-open."""
+    width = 360.0 / levels
+    q = (math.degrees(math.atan2(b[0] - a[0], b[1] - a[1])) % 360.0) / width
+    if abs(q - round(q)) * width <= 1e-9:
+        q = float(round(q))
+    return int(math.floor(q)) % levels
+
+
 class AirGeometry:
     """Corridors, station points and crossings of a network (docs/model.md, resources).
 
@@ -94,15 +104,29 @@ class AirGeometry:
     projected ``x, y``) meet in one point interior to both, and whose altitude bands (lowest
     to highest rooftop, widened to the cruise altitude when the network sets one) meet.
     Points ``0 .. n-1`` are the stations, ``n ..`` the crossings.
+
+    With ``levels`` N (docs/model.md, "Flight levels"): a directed segment flies the level of
+    its compass track's sector, ``floor(track / (360 / N))`` (a track within 1e-9 deg of a
+    boundary on it); with N >= 2 each direction is its own corridor; a crossing is a point
+    per level that a direction of each line flies, passed only by the directions on it (no
+    altitude bands: both are at the level's altitude there).
     """
 
-    def __init__(self, net: Network) -> None:
+    def __init__(self, net: Network, levels: int | None = None) -> None:
         seg = net.segments
         self.n = net.n_stations
         self.src = [int(u) for u in seg.src]
         self.dst = [int(v) for v in seg.dst]
-        self.corridor = [(min(u, v), max(u, v)) for u, v in zip(self.src, self.dst, strict=True)]
         xy = list(zip(net.x.tolist(), net.y.tolist(), strict=True))
+        self.level = [0 if levels is None else sector(xy[u], xy[v], levels)
+                      for u, v in zip(self.src, self.dst, strict=True)]
+        directed = levels is not None and levels >= 2
+        self.corridor = [(u, v) if directed else (min(u, v), max(u, v))
+                         for u, v in zip(self.src, self.dst, strict=True)]
+        lines = sorted({(min(u, v), max(u, v)) for u, v in zip(self.src, self.dst, strict=True)})
+        on_line: dict[tuple[int, int], list[int]] = {c: [] for c in lines}
+        for k, (u, v) in enumerate(zip(self.src, self.dst, strict=True)):
+            on_line[(min(u, v), max(u, v))].append(k)
         alt = net.altitude_m.tolist()
         cruise = net.cruise_altitude_m
 
@@ -110,15 +134,14 @@ class AirGeometry:
             hs = [alt[c[0]], alt[c[1]], *([cruise] if cruise is not None else [])]
             return min(hs), max(hs)
 
-        corridors = sorted(set(self.corridor))
         self.crossing_points: list[tuple[float, float]] = []
-        at: dict[tuple[int, int], list[tuple[int, Any]]] = {c: [] for c in corridors}
-        for i, c1 in enumerate(corridors):
-            for c2 in corridors[i + 1:]:
+        at: dict[int, list[tuple[int, Any]]] = {k: [] for k in range(len(self.src))}
+        for i, c1 in enumerate(lines):
+            for c2 in lines[i + 1:]:
                 if set(c1) & set(c2):
                     continue
                 (lo1, hi1), (lo2, hi2) = band(c1), band(c2)
-                if lo1 > hi2 or lo2 > hi1:
+                if levels is None and (lo1 > hi2 or lo2 > hi1):
                     continue
                 l1 = shapely.LineString([xy[c1[0]], xy[c1[1]]])
                 l2 = shapely.LineString([xy[c2[0]], xy[c2[1]]])
@@ -128,16 +151,19 @@ class AirGeometry:
                 ends = shapely.MultiPoint([xy[c1[0]], xy[c1[1]], xy[c2[0]], xy[c2[1]]])
                 if p.distance(ends) < 1e-6:
                     continue
-                pid = self.n + len(self.crossing_points)
-                self.crossing_points.append((p.x, p.y))
-                at[c1].append((pid, p))
-                at[c2].append((pid, p))
+                ks1, ks2 = on_line[c1], on_line[c2]
+                for lv in sorted({self.level[k] for k in ks1} & {self.level[k] for k in ks2}):
+                    pid = self.n + len(self.crossing_points)
+                    self.crossing_points.append((p.x, p.y))
+                    for k in ks1 + ks2:
+                        if self.level[k] == lv:
+                            at[k].append((pid, p))
         self._passages: dict[tuple[int, float, float], list[tuple[int, float]]] = {}
         self.crossings: list[list[tuple[int, float]]] = []
-        for k, c in enumerate(self.corridor):
+        for k in range(len(self.src)):
             line = shapely.LineString([xy[self.src[k]], xy[self.dst[k]]])
             self.crossings.append([(pid, float(line.project(p, normalized=True)))
-                                   for pid, p in at[c]])
+                                   for pid, p in at[k]])
 
     def fractions(self, k: int) -> list[tuple[int, float]]:
         """``(point, fraction along segment k)``: its two stations and its crossings."""
@@ -205,10 +231,10 @@ def forbidden_intervals(geom: AirGeometry, k: int, d: float, booked: Sequence[Bo
 
 
 def plan_conflicts(net: Network, flights: Sequence[Any], booked: Sequence[BookedFlight],
-                   h: float = 5.0, tol: float = 1e-6) -> list[str]:
+                   h: float = 5.0, tol: float = 1e-6, levels: int | None = None) -> list[str]:
     """Every conflict of a plan's flights (``origin``, ``target``, ``depart_s``,
-    ``arrive_s``) with the booked flights, as readable lines."""
-    geom = AirGeometry(net)
+    ``arrive_s``) with the booked flights, as readable lines (``levels``: see AirGeometry)."""
+    geom = AirGeometry(net, levels)
     out = []
     for f in flights:
         k = net.segment_index(net.index(f.origin), net.index(f.target))
@@ -304,11 +330,11 @@ class AirspaceBruteForce:
 
     def __init__(self, ctx: Context, request: Any, booked: Sequence[BookedFlight],
                  headway_s: float = 5.0, charging: str = "full", max_legs: int = 5,
-                 max_nodes: int | None = None) -> None:
+                 max_nodes: int | None = None, levels: int | None = None) -> None:
         self.max_nodes = max_nodes
         self.ctx, self.req, self.booked, self.h = ctx, request, list(booked), headway_s
         self.net = ctx.network
-        self.geom = AirGeometry(self.net)
+        self.geom = AirGeometry(self.net, levels)
         self.drone = ctx.drone
         self.cap = self.drone.capacity_j
         self.reserve = self.drone.reserve_fraction
@@ -605,8 +631,9 @@ class AirspaceBruteForce:
 
 def brute_force(ctx: Context, request: Any, booked: Sequence[BookedFlight],
                 headway_s: float = 5.0, charging: str = "full", max_legs: int = 5,
-                max_nodes: int | None = None) -> AirResult:
-    """The earliest delivery of ``request`` clear of ``booked`` (see the module docstring).
+                max_nodes: int | None = None, levels: int | None = None) -> AirResult:
+    """The earliest delivery of ``request`` clear of ``booked`` (see the module docstring;
+    ``levels``: the flight levels flown, see :class:`AirGeometry`).
 
     Raises
     ------
@@ -614,4 +641,4 @@ def brute_force(ctx: Context, request: Any, booked: Sequence[BookedFlight],
         When more than ``max_nodes`` chains would be enumerated.
     """
     return AirspaceBruteForce(ctx, request, booked, headway_s, charging, max_legs,
-                              max_nodes).run()
+                              max_nodes, levels).run()
