@@ -94,7 +94,7 @@ def sector(a: tuple[float, float], b: tuple[float, float], levels: int) -> int:
     q = (math.degrees(math.atan2(b[0] - a[0], b[1] - a[1])) % 360.0) / width
     if abs(q - round(q)) * width <= 1e-9:
         q = float(round(q))
-    return int(math.floor(q)) % levels
+    return math.floor(q) % levels
 
 
 class AirGeometry:
