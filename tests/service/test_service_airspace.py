@@ -14,7 +14,7 @@ from skyroute.service.db import make_engine
 from skyroute.service.migrate import upgrade
 
 from .support import airspace_conflicts, interval_conflicts, overlap_count
-from .test_service_store import T0, _one_operator, fresh
+from .test_service_store import GRID_SCALE, T0, _one_operator, fresh
 
 pytestmark = pytest.mark.xdist_group("service-store")
 
@@ -146,3 +146,33 @@ def _legs(url: str) -> dict[str, list[dict[str, Any]]]:
             out.setdefault(row["booking_id"], []).append(dict(row))
     engine.dispose()
     return out
+
+
+@pytest.mark.parametrize("kind", ["sqlite", "postgresql"])
+def test_head_on_bookings_on_two_flight_levels_both_leave_on_time(
+    kind: str, tmp_path: Path, request: pytest.FixtureRequest, grid_path: Path
+) -> None:
+    """With 2 flight levels the two directions of a corridor are two resources: a head-on
+    pair released together commits with no ground delay, the database's guard agreeing."""
+    from skyroute.service.booking import book
+    from skyroute.service.planning import Order, PlanningState
+    from skyroute.service.settings import ServiceSettings
+
+    url = fresh(kind, tmp_path, request)
+    _, engine, sessions, operator_id = _one_operator(url, grid_path)
+    state = PlanningState.from_settings(
+        ServiceSettings(db_url=url, network=str(grid_path), distance_scale=GRID_SCALE, levels=2)
+    )
+    made = {}
+    for src, dst in (("S00", "S10"), ("S10", "S00")):
+        result = book(sessions, state, operator_id, Order(Request("x", src, dst, T0, 0.5)))
+        assert result.created
+        made[src + dst] = result.booking.id
+    legs = _legs(url)
+    first, second = legs[made["S00S10"]], legs[made["S10S00"]]
+    assert len(first) == len(second) == 1
+    assert first[0]["depart_s"] == second[0]["depart_s"] == T0  # no ground delay
+    # on one level they would meet head-on (the legs' own self-join, which knows no levels)
+    assert airspace_conflicts(url, H) == 1
+    assert interval_conflicts(url) == 0
+    engine.dispose()
