@@ -8,6 +8,7 @@ climb of the profile ``u -> level -> v`` priced ``m g dh / 0.6`` with ``g = 9.81
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -506,3 +507,22 @@ def test_deconfliction_needs_no_delay_for_head_on_legs_on_two_levels(m200) -> No
         depart[count] = plans["dijkstra"][1].flights[0].depart_s
     assert depart[1] == pytest.approx(200.0 + H, abs=1e-3)
     assert depart[2] == pytest.approx(60.0)
+
+
+def test_recharge_aware_time_to_go_prices_the_climb_to_the_level(m200) -> None:
+    # P0 -> P1 due north is one segment along the straight line: level 0 of 2 at the 100 m
+    # cruise, a 90 m climb from the 10 m roofs (none without levels). Scaled so the segment
+    # needs 1.5 batteries; the time to go charges what exceeds one: (need - usable) / C x F.
+    from skyroute.model.charging import LinearCharging
+    from skyroute.planners.los_recharge_aware import recharge_to_go_s
+
+    drone = dataclasses.replace(m200, charging=LinearCharging(full_charge_s=3600.0))
+    plain = build([(0, 0), (0, 1000)], [(0, 1)], altitudes=[10, 10], cruise=100.0)
+    calm = ConstantWind(0.0, 0.0)
+    per_km = Context(plain, drone, calm).segment(0.5, 0.0, 0)[1]
+    net = with_levels(plain.scaled(1.5 * drone.usable_j / per_km), FlightLevels(2))
+    assert net.segments.climb_m[seg(net, "P0", "P1")] == 90.0
+    ctx = Context(net, drone, calm)
+    need = ctx.segment(0.5, 0.0, seg(net, "P0", "P1"))[1] + drone.takeoff_j + drone.landing_j
+    want = (need - drone.usable_j) / drone.capacity_j * 3600.0
+    assert recharge_to_go_s(ctx, 0.5, 0, 1, 0.0) == pytest.approx(want, rel=1e-9)

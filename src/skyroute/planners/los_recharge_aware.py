@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from skyroute.model.evaluate import Context
+from skyroute.model.levels import compass_heading_deg, profile_climb_m, sector_of
 from skyroute.model.pricing import price_segments
 from skyroute.model.request import Request
 from skyroute.planners.los import LosPlanner
@@ -43,6 +44,10 @@ class LosRechargeAwarePlanner(LosPlanner):
 def recharge_to_go_s(ctx: Context, payload_kg: float, n: int, dst: int, t_s: float) -> float:
     """Charging time the straight line ``n`` -> ``dst`` needs beyond one full battery [s].
 
+    Its climb is the net climb between the rooftops, or on a network with flight levels the
+    gain of the profile at its heading sector's level (:mod:`skyroute.model.levels`), as a
+    segment along it would be priced.
+
     Parameters
     ----------
     ctx
@@ -61,6 +66,15 @@ def recharge_to_go_s(ctx: Context, payload_kg: float, n: int, dst: int, t_s: flo
     heading = math.atan2(float(net.y[dst] - net.y[n]), float(net.x[dst] - net.x[n]))
     speed, from_deg = ctx.wind.at(t_s)
     climb = float(net.altitude_m[dst] - net.altitude_m[n])
+    if net.levels is not None:  # the straight line flown at its heading sector's level
+        level = int(sector_of(compass_heading_deg(np.array([heading])), net.levels.levels.count)[0])
+        climb = float(
+            profile_climb_m(
+                net.altitude_m[n : n + 1],
+                net.altitude_m[dst : dst + 1],
+                np.array([net.levels.altitude_m(level)]),
+            )[0]
+        )
     args = (np.array([d]), np.array([heading]), np.array([climb]), payload_kg)
     price = price_segments(drone, *args, speed, from_deg)
     if not bool(price.feasible[0]):  # the wind forbids the straight line: price it in still air
