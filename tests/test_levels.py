@@ -335,6 +335,13 @@ def test_bad_level_spacings_are_named(spacing) -> None:
         FlightLevels(2, spacing)
 
 
+@pytest.mark.parametrize("segment", [1.7, "1", True, -1, 10**6, None])
+def test_bad_segment_of_a_leg_altitude_is_named(segment) -> None:
+    lv = with_levels(x_network(), FlightLevels(2))
+    with pytest.raises(ValidationError, match=r"segment: got .*expected an index in \[0, 4\)"):
+        leg_cruise_altitude_m(lv, segment)
+
+
 def test_levels_twice_are_refused() -> None:
     lv = with_levels(x_network(), FlightLevels(2))
     with pytest.raises(ValidationError, match="already flies flight levels"):

@@ -251,7 +251,11 @@ def leg_cruise_altitude_m(network: Network, segment: int) -> float | None:
     that fly each leg at its altitude.
     """
     n_seg = network.n_segments
-    if isinstance(segment, bool) or not 0 <= int(segment) < n_seg:
+    if (
+        isinstance(segment, bool)
+        or not isinstance(segment, int | np.integer)
+        or not 0 <= int(segment) < n_seg
+    ):
         raise ValidationError(f"segment: got {segment!r}, expected an index in [0, {n_seg})")
     lv = network.levels
     if lv is None:
