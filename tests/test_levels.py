@@ -437,6 +437,18 @@ def test_experiment_cli_refuses_bad_levels_before_any_work(tmp_path, option, val
     assert not out.exists()
 
 
+def test_experiment_cli_refuses_a_level_spacing_without_levels(tmp_path) -> None:
+    from skyroute.cli.main import main
+
+    out = tmp_path / "res"
+    args = ["experiment", "--preset", "deconflict", "--level-spacing-m", "20", "--out", str(out)]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 2
+    assert "Invalid value for '--level-spacing-m'" in result.output
+    assert "got 20 without flight levels, expected --levels N with it" in result.output
+    assert not out.exists()
+
+
 def test_experiment_cli_flies_the_levels_and_reports_them(tmp_path) -> None:
     from skyroute.cli.main import main
 

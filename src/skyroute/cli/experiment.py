@@ -323,6 +323,11 @@ def experiment_cmd(
         preset_config(preset),
         **{k: v for k, v in changes.items() if v is not None or k in keep_none},
     )
+    if level_spacing_m is not None and config.levels is None:
+        raise click.BadParameter(
+            f"got {level_spacing_m:g} without flight levels, expected --levels N with it",
+            param_hint="'--level-spacing-m'",
+        )
     with file_options(
         ("--network", network_path, NETWORK_FILE),
         ("--energy-model", energy_model, ENERGY_MODEL_FILE),
