@@ -459,31 +459,6 @@ def test_experiment_cli_flies_the_levels_and_reports_them(tmp_path) -> None:
     report = (out / "report.md").read_text()
     # sydney-cbd has no cruise altitude: level 0 at its highest roof (230 m) + 30 m
     assert "- flight levels: 2 heading sectors, level 0 at 260 m, 30 m apart" in report
-    # BlueSky flies one altitude: the folder's levelled plans are refused, not flown at one
-    scn = tmp_path / "x.scn"
-    export = ["export", "bluesky", "--experiment", str(out), "--out", str(scn)]
-    refused = CliRunner().invoke(main, export)
-    assert refused.exit_code == 2
-    assert "levels: res was planned with 2 flight levels, expected none" in refused.output
-    assert not scn.exists()
-
-
-def test_the_bluesky_export_refuses_a_levelled_plan_file(tmp_path) -> None:
-    # the export flies every leg at one altitude, where the two levels' head-on legs meet
-    from skyroute.cli.main import main
-
-    plan = ["plan", "--source", "S01", "--destination", "S20", "--payload-kg", "0.5"]
-    for levels, code in ((None, 0), ("2", 2)):
-        scn = tmp_path / f"x{levels}.scn"
-        extra = [] if levels is None else ["--levels", levels]
-        made = CliRunner().invoke(main, [*plan, *extra, "--planner", "dijkstra", "--json"])
-        assert made.exit_code == 0, made.output
-        path = tmp_path / "p.json"
-        path.write_text(made.stdout)
-        result = CliRunner().invoke(main, ["export", "bluesky", str(path), "--out", str(scn)])
-        assert result.exit_code == code, result.output
-        assert scn.exists() == (code == 0)
-    assert "levels: p.json was planned with 2 flight levels, expected none" in result.output
 
 
 def test_the_station_gap_closes_on_two_levels(m200) -> None:

@@ -131,7 +131,6 @@ def load_input(
             raise click.UsageError("an experiment folder carries its own --distance-scale")
         data = read_plans(source)
         cfg = data.config
-        _refuse_levels(cfg.get("levels"), str(source))
         if cfg.get("wind_sweep"):
             raise ValidationError(
                 "wind_sweep: the experiment gives each request its own wind; BlueSky flies one "
@@ -151,8 +150,6 @@ def load_input(
             plans = load_plans_json(source)
         context = read_context(plans, str(source))
         if context is not None:
-            levels = context.get("levels")
-            _refuse_levels(levels.get("count") if isinstance(levels, dict) else levels, str(source))
             network_path, distance_scale, wind_speed, wind_from, wind_file = _from_context(
                 context, str(source), network_path, distance_scale, wind_speed, wind_from,
                 wind_file,
@@ -178,16 +175,6 @@ def load_input(
             )
         plans = [p for p in plans if p.get("planner") == planner_name]
     return plans, net, wind, drone
-
-
-def _refuse_levels(levels: object, label: str) -> None:
-    """Refuse plans flown on flight levels (:mod:`skyroute.model.levels`): BlueSky flies every
-    leg at one altitude, where their directions would meet head-on."""
-    if levels is not None:
-        raise ValidationError(
-            f"levels: {Path(label).name} was planned with {levels} flight levels, expected "
-            "none: the BlueSky export flies every leg at one altitude (plan without --levels)"
-        )
 
 
 def _from_context(
