@@ -13,8 +13,14 @@ from skyroute.model.request import Request
 from skyroute.service.db import make_engine
 from skyroute.service.migrate import upgrade
 
-from .support import airspace_conflicts, interval_conflicts, overlap_count
-from .test_service_store import GRID_SCALE, T0, _one_operator, fresh
+from .support import (
+    GRID_SCALE,
+    airspace_conflicts,
+    interval_conflicts,
+    one_operator,
+    overlap_count,
+)
+from .test_service_store import T0, fresh
 
 pytestmark = pytest.mark.xdist_group("service-store")
 
@@ -97,7 +103,7 @@ def test_head_on_and_crossing_bookings_are_planned_apart(
     from skyroute.service.planning import Order
 
     url = fresh(kind, tmp_path, request)
-    state, engine, sessions, operator_id = _one_operator(url, grid_path)
+    state, engine, sessions, operator_id = one_operator(url, grid_path)
     coords = {sid: (float(x), float(y)) for sid, x, y in _lonlat(grid_path)}
     made: dict[str, Any] = {}
     pairs = [("S00", "S10", "S10", "S00"), ("S00", "S11", "S10", "S01")]
@@ -159,7 +165,7 @@ def test_head_on_bookings_on_two_flight_levels_both_leave_on_time(
     from skyroute.service.settings import ServiceSettings
 
     url = fresh(kind, tmp_path, request)
-    _, engine, sessions, operator_id = _one_operator(url, grid_path)
+    _, engine, sessions, operator_id = one_operator(url, grid_path)
     state = PlanningState.from_settings(
         ServiceSettings(db_url=url, network=str(grid_path), distance_scale=GRID_SCALE, levels=2)
     )
