@@ -8,6 +8,7 @@ climb of the profile ``u -> level -> v`` priced ``m g dh / 0.6`` with ``g = 9.81
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -334,6 +335,13 @@ def test_bad_level_spacings_are_named(spacing) -> None:
         FlightLevels(2, spacing)
 
 
+@pytest.mark.parametrize("segment", [1.7, "1", True, -1, 10**6, None])
+def test_bad_segment_of_a_leg_altitude_is_named(segment) -> None:
+    lv = with_levels(x_network(), FlightLevels(2))
+    with pytest.raises(ValidationError, match=r"segment: got .*expected an index in \[0, 4\)"):
+        leg_cruise_altitude_m(lv, segment)
+
+
 def test_levels_twice_are_refused() -> None:
     lv = with_levels(x_network(), FlightLevels(2))
     with pytest.raises(ValidationError, match="already flies flight levels"):
@@ -429,6 +437,18 @@ def test_experiment_cli_refuses_bad_levels_before_any_work(tmp_path, option, val
     assert not out.exists()
 
 
+def test_experiment_cli_refuses_a_level_spacing_without_levels(tmp_path) -> None:
+    from skyroute.cli.main import main
+
+    out = tmp_path / "res"
+    args = ["experiment", "--preset", "deconflict", "--level-spacing-m", "20", "--out", str(out)]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 2
+    assert "Invalid value for '--level-spacing-m'" in result.output
+    assert "got 20 without flight levels, expected --levels N with it" in result.output
+    assert not out.exists()
+
+
 def test_experiment_cli_flies_the_levels_and_reports_them(tmp_path) -> None:
     from skyroute.cli.main import main
 
@@ -481,3 +501,22 @@ def test_deconfliction_needs_no_delay_for_head_on_legs_on_two_levels(m200) -> No
         depart[count] = plans["dijkstra"][1].flights[0].depart_s
     assert depart[1] == pytest.approx(200.0 + H, abs=1e-3)
     assert depart[2] == pytest.approx(60.0)
+
+
+def test_recharge_aware_time_to_go_prices_the_climb_to_the_level(m200) -> None:
+    # P0 -> P1 due north is one segment along the straight line: level 0 of 2 at the 100 m
+    # cruise, a 90 m climb from the 10 m roofs (none without levels). Scaled so the segment
+    # needs 1.5 batteries; the time to go charges what exceeds one: (need - usable) / C x F.
+    from skyroute.model.charging import LinearCharging
+    from skyroute.planners.los_recharge_aware import recharge_to_go_s
+
+    drone = dataclasses.replace(m200, charging=LinearCharging(full_charge_s=3600.0))
+    plain = build([(0, 0), (0, 1000)], [(0, 1)], altitudes=[10, 10], cruise=100.0)
+    calm = ConstantWind(0.0, 0.0)
+    per_km = Context(plain, drone, calm).segment(0.5, 0.0, 0)[1]
+    net = with_levels(plain.scaled(1.5 * drone.usable_j / per_km), FlightLevels(2))
+    assert net.segments.climb_m[seg(net, "P0", "P1")] == 90.0
+    ctx = Context(net, drone, calm)
+    need = ctx.segment(0.5, 0.0, seg(net, "P0", "P1"))[1] + drone.takeoff_j + drone.landing_j
+    want = (need - drone.usable_j) / drone.capacity_j * 3600.0
+    assert recharge_to_go_s(ctx, 0.5, 0, 1, 0.0) == pytest.approx(want, rel=1e-9)
