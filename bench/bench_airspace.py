@@ -2,9 +2,12 @@
 calendar of thousands of booked deliveries (the safe-interval search), against the same
 requests with the air unchecked (the compiled search), in the same run.
 
-The booked flights are the plans of a fleet planned first without deconfliction and booked
-as they are (``check=False``: the calendar's query load, not its consistency, is measured);
-the new requests are released over the same hours.
+The booked flights are the plans of a fleet planned first without deconfliction (on every
+core, :func:`skyroute.planners.batch.plan_batch`) and booked as they are (``check=False``: the
+calendar's query load, not its consistency, is measured); the new requests are released over
+the same hours. Cases: the embedded network scaled by 10 with 2000 booked plans, and the
+10,000-station synthetic network of ``bench_optimal.py`` (``synthetic_network(10_000, 5)``)
+with 20,000.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from skyroute.model.request import Request
 from skyroute.model.synthetic import synthetic_network
 from skyroute.model.wind import ConstantWind
 from skyroute.planners import get_planner
+from skyroute.planners.batch import plan_batch
 from skyroute.planners.optimal import OptimalPlanner
 
 BUDGET = 400_000
@@ -47,10 +51,8 @@ def _booked(
 ) -> tuple[MemoryAirspaceCalendar, int]:
     """An airspace calendar holding the free optimal plans of ``booked``; and its leg count."""
     air = MemoryAirspaceCalendar.for_network(net)
-    planner = get_planner("optimal")
     legs = 0
-    for req in booked:
-        plan = planner.plan(ctx, req)
+    for req, plan in zip(booked, plan_batch(get_planner("optimal"), ctx, booked), strict=True):
         if not plan.delivered:
             continue
         flights = [

@@ -25,11 +25,14 @@ Likhachev, "SIPP: Safe interval path planning for dynamic environments", ICRA 20
 from __future__ import annotations
 
 import math
-from bisect import bisect_left, insort
+from bisect import bisect_left, bisect_right, insort
 from collections import defaultdict
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Literal, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import NDArray
 
 from skyroute.errors import ValidationError
 from skyroute.model.crossings import Crossings, find_crossings
@@ -157,11 +160,21 @@ def _check_headway(headway_s: float) -> None:
         raise ValidationError(f"headway_s: got {headway_s!r}, expected a finite number > 0 [s]")
 
 
+FloatArray = NDArray[np.float64]
+
+Departures = tuple[list[float], list[float]]
+"""Merged open forbidden departure intervals ``(lo[i], hi[i])`` of one leg over all time,
+sorted and disjoint (so both lists increase) [s]."""
+
+
 @dataclass(slots=True)
 class MemoryAirspaceCalendar:
     """An :class:`AirspaceCalendar` in memory (sorted lists per corridor and point).
 
-    Build it with :meth:`for_network`.
+    Build it with :meth:`for_network`. :meth:`forbidden_index` keeps, per segment and flight
+    time asked for, the merged forbidden departures of all time, so that
+    :func:`safe_departures` answers each window with a binary search; any booking or release
+    drops what was kept.
     """
 
     network: Network
@@ -173,6 +186,8 @@ class MemoryAirspaceCalendar:
     _longest: dict[tuple[int, int], float] = field(default_factory=dict)
     _points: dict[int, list[tuple[float, str]]] = field(default_factory=lambda: defaultdict(list))
     _legs: dict[str, list[BookedLeg]] = field(default_factory=dict)
+    _index: dict[tuple[int, float], Departures] = field(default_factory=dict, repr=False)
+    _passes: dict[int, tuple[FloatArray, FloatArray]] = field(default_factory=dict, repr=False)
 
     @classmethod
     def for_network(
@@ -245,7 +260,86 @@ class MemoryAirspaceCalendar:
         self._legs.setdefault(owner, []).extend(checked)
         return checked
 
+    def forbidden_index(self, k: int, duration_s: float) -> Departures:
+        """The merged open intervals of departures on ``k`` (flight time ``duration_s``)
+        that meet a booked flight, over all time (kept until the next booking or release).
+
+        The same intervals as :func:`forbidden_departures` over an unbounded window: every
+        corridor pass and every pass of the segment's stations and crossings forbids
+        ``(lo, hi)`` by the same formulas, evaluated on arrays.
+
+        Parameters
+        ----------
+        k
+            Directed segment of the new leg.
+        duration_s
+            Its flight time [s].
+        """
+        key = (k, duration_s)
+        hit = self._index.get(key)
+        if hit is None:
+            hit = self._build_index(k, duration_s)
+            self._index[key] = hit
+        return hit
+
+    def _segment_passes(self, k: int) -> tuple[FloatArray, FloatArray]:
+        """Booked passes of every point of segment ``k``: times [s] and the fraction of
+        ``k`` at which the new leg passes that point (0 and 1 at its stations)."""
+        hit = self._passes.get(k)
+        if hit is None:
+            seg = self.network.segments
+            n = self.network.n_stations
+            times: list[float] = []
+            fractions: list[float] = []
+            for point, f in ((int(seg.src[k]), 0.0), (int(seg.dst[k]), 1.0),
+                             *self.crossings.on(k, n)):
+                rows = self._points.get(point)
+                if rows:
+                    times.extend(t for t, _ in rows)
+                    fractions.extend([f] * len(rows))
+            hit = (np.asarray(times, dtype=np.float64), np.asarray(fractions, dtype=np.float64))
+            self._passes[k] = hit
+        return hit
+
+    def _build_index(self, k: int, d: float) -> Departures:
+        h = self.headway_s
+        seg = self.network.segments
+        u, v = int(seg.src[k]), int(seg.dst[k])
+        rows = self._corridor.get((min(u, v), max(u, v)), [])
+        b0 = np.fromiter((r[0] for r in rows), np.float64, len(rows))
+        b1 = np.fromiter((r[1] for r in rows), np.float64, len(rows))
+        same = np.fromiter((r[2] == (u < v) for r in rows), np.bool_, len(rows))
+        # same direction: (b0 - h - max(0, delta), b0 + h + max(0, -delta)), as in _spans
+        delta = d - (b1[same] - b0[same])
+        s_lo = b0[same] - h - np.maximum(0.0, delta)
+        s_hi = b0[same] + h + np.maximum(0.0, -delta)
+        # head-on: (b0 - d - h, b1 + h)
+        o_lo = b0[~same] - d - h
+        o_hi = b1[~same] + h
+        # stations and crossings: (e - h - f d, e + h - f d)
+        times, fractions = self._segment_passes(k)
+        shift = fractions * d
+        p_lo = times - h - shift
+        p_hi = times + h - shift
+        lo = np.concatenate([s_lo, o_lo, p_lo])
+        hi = np.concatenate([s_hi, o_hi, p_hi])
+        if not lo.size:
+            return [], []
+        order = np.lexsort((hi, lo))
+        lo, hi = lo[order], hi[order]
+        reach = np.maximum.accumulate(hi)
+        # a new interval starts where it does not overlap the union so far (open intervals:
+        # touching ones stay apart, their common end is a safe departure)
+        start = np.empty(lo.size, dtype=np.bool_)
+        start[0] = True
+        start[1:] = lo[1:] >= reach[:-1]
+        first = np.flatnonzero(start)
+        last = np.append(first[1:] - 1, lo.size - 1)
+        return lo[first].tolist(), reach[last].tolist()
+
     def _insert(self, leg: BookedLeg) -> None:
+        self._index.clear()
+        self._passes.clear()
         seg = self.network.segments
         u, v = int(seg.src[leg.segment]), int(seg.dst[leg.segment])
         key = (min(u, v), max(u, v))
@@ -258,6 +352,8 @@ class MemoryAirspaceCalendar:
         legs = self._legs.pop(owner, [])
         if not legs:
             return 0
+        self._index.clear()
+        self._passes.clear()
         for key in list(self._corridor):
             self._corridor[key] = [r for r in self._corridor[key] if r[3] != owner]
         for point in list(self._points):
@@ -384,15 +480,38 @@ def forbidden_departures(
 def safe_departures(
     air: AirspaceCalendar, k: int, duration_s: float, lo_s: float, hi_s: float
 ) -> list[tuple[float, float]]:
-    """The closed intervals of departures in ``[lo_s, hi_s]`` on ``k`` that meet nothing."""
+    """The closed intervals of departures in ``[lo_s, hi_s]`` on ``k`` that meet nothing.
+
+    A :class:`MemoryAirspaceCalendar` answers from its index of all time
+    (:meth:`MemoryAirspaceCalendar.forbidden_index`), any other calendar from
+    :func:`forbidden_departures` of the window; both give the same intervals.
+    """
+    if isinstance(air, MemoryAirspaceCalendar):
+        los, his = air.forbidden_index(k, duration_s)
+        return _safe_within(los, his, bisect_right(his, lo_s), lo_s, hi_s)
+    forbidden = forbidden_departures(air, k, duration_s, lo_s, hi_s)
+    return _safe_within([f[0] for f in forbidden], [f[1] for f in forbidden], 0, lo_s, hi_s)
+
+
+def _safe_within(
+    los: Sequence[float], his: Sequence[float], i: int, lo_s: float, hi_s: float
+) -> list[tuple[float, float]]:
+    """The closed complement in ``[lo_s, hi_s]`` of the sorted disjoint open intervals
+    ``(los[j], his[j])`` from ``j = i`` on (the first whose end is after ``lo_s``)."""
     out: list[tuple[float, float]] = []
     t = lo_s
-    for lo, hi in forbidden_departures(air, k, duration_s, lo_s, hi_s):
+    n = len(los)
+    while i < n:
+        lo, hi = los[i], his[i]
+        if lo >= hi_s:
+            break
         if lo >= t:
-            out.append((t, min(lo, hi_s)))
-        t = max(t, hi)
+            out.append((t, lo))
+        if hi > t:
+            t = hi
         if t > hi_s:
             return out
+        i += 1
     out.append((t, hi_s))
     return out
 

@@ -42,6 +42,7 @@ from skyroute.model.airspace import safe_departures
 from skyroute.model.evaluate import SOC_TOLERANCE, Context
 from skyroute.model.request import Request
 from skyroute.model.wind import WindSeries
+from skyroute.planners._airspace_keys import NetworkKeys, network_keys
 from skyroute.planners._bounds import (
     EPS_S,
     EPS_T,
@@ -76,6 +77,22 @@ class _Label:
 
     def soc(self, tau: float) -> float:
         return self.s0 + (tau - self.t0) * self.slope if self.slope else self.s0
+
+
+@dataclass(slots=True)
+class _Rest:
+    """The safe departures of one leg from ``lab`` after the first, made into labels one at a
+    time: ``windows[i:]`` with flight time ``dt`` and energy ``e`` (a fraction of the
+    battery) to ``v``."""
+
+    lab: _Label
+    k: int
+    v: int
+    lands: bool
+    dt: float
+    e: float
+    windows: list[tuple[float, float]]
+    i: int
 
 
 def _dominates(a: _Label, b: _Label) -> bool:
@@ -186,8 +203,10 @@ class AirspaceSearch:
     route: Sequence[int] | None = None
     targets: Mapping[int, float] = field(default_factory=dict)
     bounds: Bounds = field(init=False)
+    keys: NetworkKeys | None = field(init=False)
+    time_lb: np.ndarray = field(init=False)  # least flight time to the destination [s]
     labels: dict[tuple[int, int], list[_Label]] = field(default_factory=dict, init=False)
-    heap: list[tuple[float, int, _Label]] = field(default_factory=list, init=False)
+    heap: list[tuple[float, int, _Label | _Rest]] = field(default_factory=list, init=False)
     counter: int = field(default=0, init=False)
 
     def __post_init__(self) -> None:
@@ -197,6 +216,13 @@ class AirspaceSearch:
                 "booked flights waits landed"
             )
         self.bounds = search_bounds(self.ctx, self.request, self.dst)
+        self.keys = (
+            network_keys(self.ctx, self.request, self.dst, self.charging)
+            if self.route is None
+            else None
+        )
+        time_s = self.bounds.time_s
+        self.time_lb = time_s if self.keys is None else np.maximum(time_s, self.keys.blind.time_s)
 
     @property
     def rate(self) -> float:
@@ -206,18 +232,28 @@ class AirspaceSearch:
         if lab.goal:
             return lab.t0
         full_first = self.charging == "full" and self.route is None
-        return search_key(
+        key = search_key(
             self.bounds, self.ctx.drone, lab.node, lab.t0, lab.s0, lab.landed, full_first
         )
+        if self.keys is not None:
+            key = max(key, self.keys.key(lab.node, lab.t0, lab.s0, lab.landed))
+        return key
 
     def push(self, lab: _Label) -> None:
+        """Queue ``lab`` unless another label dominates it; a stop's later windows are still
+        made, one at a time, when its first one is dominated."""
+        if not self.admit(lab):
+            self.next_window(lab)
+
+    def admit(self, lab: _Label) -> bool:
+        """Queue ``lab``; False when a label of its bucket dominates it (not queued)."""
         key = self.key(lab)
         if not math.isfinite(key):
-            return
+            return True  # no plan goes on from it, nor from its later windows
         bucket = self.labels.setdefault((-1, -1) if lab.goal else (lab.node, lab.pos), [])
         for other in bucket:
             if not other.dead and _dominates(other, lab):
-                return
+                return False
         for other in bucket:
             if not other.dead and _dominates(lab, other):
                 other.dead = True
@@ -225,6 +261,7 @@ class AirspaceSearch:
         bucket.append(lab)
         self.counter += 1
         heapq.heappush(self.heap, (key, self.counter, lab))
+        return True
 
     def run(self, max_expansions: int | None = None) -> _Label | None:
         """The optimal goal label, or None when no plan exists."""
@@ -233,8 +270,13 @@ class AirspaceSearch:
         self.push(_Label(self.src, pos, release, math.inf, 1.0, 0.0, True, None, math.nan))
         budget = max_expansions
         while self.heap:
-            _, _, lab = heapq.heappop(self.heap)
+            _, _, item = heapq.heappop(self.heap)
+            if isinstance(item, _Rest):
+                self.resume(item)
+                continue
+            lab = item
             if lab.dead:
+                self.next_window(lab)
                 continue
             if lab.goal:
                 return lab
@@ -263,11 +305,36 @@ class AirspaceSearch:
                 out.append((k, True))
         return out
 
-    def expand(self, lab: _Label) -> None:
-        if lab.later is not None:  # the stop's next window, made only now (its key is no smaller)
+    def next_window(self, lab: _Label) -> None:
+        """A stop's next window, made only once its current one is expanded or dominated (its
+        key is no smaller); the one after it too while they are dominated."""
+        while lab.later is not None:
             nxt = next(lab.later, None)
-            if nxt is not None:
-                self.push(dataclasses.replace(lab, t0=nxt[0], t1=nxt[1], dead=False))
+            if nxt is None:
+                return
+            lab = dataclasses.replace(lab, t0=nxt[0], t1=nxt[1], dead=False)
+            if self.admit(lab):
+                return
+
+    def queue_rest(self, rest: _Rest) -> None:
+        """Queue the labels of ``rest``'s next window under a key no larger than theirs:
+        departing at ``a`` they are at ``v`` from ``a + dt`` and still need the least flight
+        time from there."""
+        a = rest.windows[rest.i][0]
+        self.counter += 1
+        heapq.heappush(self.heap, (a + rest.dt + float(self.time_lb[rest.v]), self.counter, rest))
+
+    def resume(self, rest: _Rest) -> None:
+        """The labels of ``rest``'s next window, and the rest queued again."""
+        a, b = rest.windows[rest.i]
+        lab = rest.lab
+        self.arrive(lab, rest.k, rest.v, rest.lands, rest.dt, a, b, lab.soc(a) - rest.e)
+        rest.i += 1
+        if rest.i < len(rest.windows):
+            self.queue_rest(rest)
+
+    def expand(self, lab: _Label) -> None:
+        self.next_window(lab)
         ctx, drone = self.ctx, self.ctx.drone
         air = ctx.airspace if ctx.airspace_busy else None
         payload = self.request.payload_kg
@@ -289,8 +356,12 @@ class AirspaceSearch:
                         continue
                     lo = min(lo, p1)
                 windows = [(lo, p1)] if air is None else safe_departures(air, k, dt, lo, p1)
-                for a, b in windows:
+                # later windows depart later: their labels are made when their key comes up
+                if windows:
+                    a, b = windows[0]
                     self.arrive(lab, k, v, lands, dt, a, b, lab.soc(a) - e)
+                if len(windows) > 1:
+                    self.queue_rest(_Rest(lab, k, v, lands, dt, e, windows, 1))
 
     def arrive(
         self, lab: _Label, k: int, v: int, lands: bool, dt: float, a: float, b: float, sa: float
