@@ -188,6 +188,7 @@ class MemoryAirspaceCalendar:
     _legs: dict[str, list[BookedLeg]] = field(default_factory=dict)
     _index: dict[tuple[int, float], Departures] = field(default_factory=dict, repr=False)
     _passes: dict[int, tuple[FloatArray, FloatArray]] = field(default_factory=dict, repr=False)
+    _times: dict[int, FloatArray] = field(default_factory=dict, repr=False)
 
     @classmethod
     def for_network(
@@ -282,6 +283,15 @@ class MemoryAirspaceCalendar:
             self._index[key] = hit
         return hit
 
+    def _point_times(self, point: int) -> FloatArray:
+        """Booked passing times of one point, sorted [s] (kept like the index)."""
+        hit = self._times.get(point)
+        if hit is None:
+            rows = self._points.get(point, ())
+            hit = np.fromiter((t for t, _ in rows), np.float64, len(rows))
+            self._times[point] = hit
+        return hit
+
     def _segment_passes(self, k: int) -> tuple[FloatArray, FloatArray]:
         """Booked passes of every point of segment ``k``: times [s] and the fraction of
         ``k`` at which the new leg passes that point (0 and 1 at its stations)."""
@@ -289,15 +299,13 @@ class MemoryAirspaceCalendar:
         if hit is None:
             seg = self.network.segments
             n = self.network.n_stations
-            times: list[float] = []
-            fractions: list[float] = []
-            for point, f in ((int(seg.src[k]), 0.0), (int(seg.dst[k]), 1.0),
-                             *self.crossings.on(k, n)):
-                rows = self._points.get(point)
-                if rows:
-                    times.extend(t for t, _ in rows)
-                    fractions.extend([f] * len(rows))
-            hit = (np.asarray(times, dtype=np.float64), np.asarray(fractions, dtype=np.float64))
+            points = ((int(seg.src[k]), 0.0), (int(seg.dst[k]), 1.0), *self.crossings.on(k, n))
+            times = [self._point_times(point) for point, _ in points]
+            counts = [len(t) for t in times]
+            hit = (
+                np.concatenate(times),
+                np.repeat(np.array([f for _, f in points], dtype=np.float64), counts),
+            )
             self._passes[k] = hit
         return hit
 
@@ -337,9 +345,15 @@ class MemoryAirspaceCalendar:
         last = np.append(first[1:] - 1, lo.size - 1)
         return lo[first].tolist(), reach[last].tolist()
 
+    def _forget(self) -> None:
+        """Drop the index and the arrays it is built from (the bookings changed)."""
+        if self._index or self._passes or self._times:
+            self._index.clear()
+            self._passes.clear()
+            self._times.clear()
+
     def _insert(self, leg: BookedLeg) -> None:
-        self._index.clear()
-        self._passes.clear()
+        self._forget()
         seg = self.network.segments
         u, v = int(seg.src[leg.segment]), int(seg.dst[leg.segment])
         key = (min(u, v), max(u, v))
@@ -352,8 +366,7 @@ class MemoryAirspaceCalendar:
         legs = self._legs.pop(owner, [])
         if not legs:
             return 0
-        self._index.clear()
-        self._passes.clear()
+        self._forget()
         for key in list(self._corridor):
             self._corridor[key] = [r for r in self._corridor[key] if r[3] != owner]
         for point in list(self._points):
@@ -480,7 +493,14 @@ def forbidden_departures(
 def safe_departures(
     air: AirspaceCalendar, k: int, duration_s: float, lo_s: float, hi_s: float
 ) -> list[tuple[float, float]]:
-    """The closed intervals of departures in ``[lo_s, hi_s]`` on ``k`` that meet nothing.
+    """The closed intervals of departures in ``[lo_s, hi_s]`` on ``k`` that meet nothing."""
+    return list(iter_safe_departures(air, k, duration_s, lo_s, hi_s))
+
+
+def iter_safe_departures(
+    air: AirspaceCalendar, k: int, duration_s: float, lo_s: float, hi_s: float
+) -> Iterator[tuple[float, float]]:
+    """:func:`safe_departures` in time order, made as they are asked for.
 
     A :class:`MemoryAirspaceCalendar` answers from its index of all time
     (:meth:`MemoryAirspaceCalendar.forbidden_index`), any other calendar from
@@ -495,10 +515,9 @@ def safe_departures(
 
 def _safe_within(
     los: Sequence[float], his: Sequence[float], i: int, lo_s: float, hi_s: float
-) -> list[tuple[float, float]]:
+) -> Iterator[tuple[float, float]]:
     """The closed complement in ``[lo_s, hi_s]`` of the sorted disjoint open intervals
     ``(los[j], his[j])`` from ``j = i`` on (the first whose end is after ``lo_s``)."""
-    out: list[tuple[float, float]] = []
     t = lo_s
     n = len(los)
     while i < n:
@@ -506,14 +525,13 @@ def _safe_within(
         if lo >= hi_s:
             break
         if lo >= t:
-            out.append((t, lo))
+            yield t, lo
         if hi > t:
             t = hi
         if t > hi_s:
-            return out
+            return
         i += 1
-    out.append((t, hi_s))
-    return out
+    yield t, hi_s
 
 
 def leg_conflicts(

@@ -14,7 +14,7 @@ A label says: at node ``v`` the drone can leave at any time ``tau`` in the windo
   pad allows after the charge (charging and holding on the pad until the air is free).
 * Flying segment ``k`` from a window: the window is cut into wind states (one price each),
   then by the reserve, then by the safe departures of ``k``
-  (:func:`skyroute.model.airspace.safe_departures`), one label per piece.
+  (:func:`skyroute.model.airspace.iter_safe_departures`), one label per piece.
 * A landing is made at the earliest arrival of a piece when the state of charge does not
   grow with time; a landing while the state of charge grows (a partial charge still running)
   arrives at the start of each pad interval it can use (more charge, same pad start).
@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from skyroute.errors import ValidationError
-from skyroute.model.airspace import safe_departures
+from skyroute.model.airspace import iter_safe_departures
 from skyroute.model.evaluate import SOC_TOLERANCE, Context
 from skyroute.model.request import Request
 from skyroute.model.wind import WindSeries
@@ -80,10 +80,11 @@ class _Label:
 
 
 @dataclass(slots=True)
-class _Rest:
-    """The safe departures of one leg from ``lab`` after the first, made into labels one at a
-    time: ``windows[i:]`` with flight time ``dt`` and energy ``e`` (a fraction of the
-    battery) to ``v``."""
+class _Move:
+    """One leg ``k`` to ``v`` from ``lab``, departing in ``window`` (flight time ``dt``,
+    energy ``e`` as a fraction of the battery), made into labels only when its key comes up:
+    first cut by the leg's safe departures (``more``, None until then), then one safe piece
+    at a time."""
 
     lab: _Label
     k: int
@@ -91,8 +92,8 @@ class _Rest:
     lands: bool
     dt: float
     e: float
-    windows: list[tuple[float, float]]
-    i: int
+    window: tuple[float, float]
+    more: Iterator[tuple[float, float]] | None = None
 
 
 def _dominates(a: _Label, b: _Label) -> bool:
@@ -204,9 +205,8 @@ class AirspaceSearch:
     targets: Mapping[int, float] = field(default_factory=dict)
     bounds: Bounds = field(init=False)
     keys: NetworkKeys | None = field(init=False)
-    time_lb: np.ndarray = field(init=False)  # least flight time to the destination [s]
     labels: dict[tuple[int, int], list[_Label]] = field(default_factory=dict, init=False)
-    heap: list[tuple[float, int, _Label | _Rest]] = field(default_factory=list, init=False)
+    heap: list[tuple[float, int, _Label | _Move]] = field(default_factory=list, init=False)
     counter: int = field(default=0, init=False)
 
     def __post_init__(self) -> None:
@@ -221,22 +221,20 @@ class AirspaceSearch:
             if self.route is None
             else None
         )
-        time_s = self.bounds.time_s
-        self.time_lb = time_s if self.keys is None else np.maximum(time_s, self.keys.blind.time_s)
 
     @property
     def rate(self) -> float:
         return 1.0 / self.ctx.drone.charging.min_seconds_per_soc
 
     def key(self, lab: _Label) -> float:
-        if lab.goal:
-            return lab.t0
+        return lab.t0 if lab.goal else self.key_at(lab.node, lab.t0, lab.s0, lab.landed)
+
+    def key_at(self, node: int, t0: float, s0: float, landed: bool) -> float:
+        """The A* key of a label at ``node`` from ``t0`` with charge ``s0`` [s]."""
         full_first = self.charging == "full" and self.route is None
-        key = search_key(
-            self.bounds, self.ctx.drone, lab.node, lab.t0, lab.s0, lab.landed, full_first
-        )
+        key = search_key(self.bounds, self.ctx.drone, node, t0, s0, landed, full_first)
         if self.keys is not None:
-            key = max(key, self.keys.key(lab.node, lab.t0, lab.s0, lab.landed))
+            key = max(key, self.keys.key(node, t0, s0, landed))
         return key
 
     def push(self, lab: _Label) -> None:
@@ -271,7 +269,7 @@ class AirspaceSearch:
         budget = max_expansions
         while self.heap:
             _, _, item = heapq.heappop(self.heap)
-            if isinstance(item, _Rest):
+            if isinstance(item, _Move):
                 self.resume(item)
                 continue
             lab = item
@@ -316,27 +314,58 @@ class AirspaceSearch:
             if self.admit(lab):
                 return
 
-    def queue_rest(self, rest: _Rest) -> None:
-        """Queue the labels of ``rest``'s next window under a key no larger than theirs:
-        departing at ``a`` they are at ``v`` from ``a + dt`` and still need the least flight
-        time from there."""
-        a = rest.windows[rest.i][0]
-        self.counter += 1
-        heapq.heappush(self.heap, (a + rest.dt + float(self.time_lb[rest.v]), self.counter, rest))
+    def is_goal(self, v: int, pos: int) -> bool:
+        return v == self.dst and (self.route is None or pos == len(self.route) - 1)
 
-    def resume(self, rest: _Rest) -> None:
-        """The labels of ``rest``'s next window, and the rest queued again."""
-        a, b = rest.windows[rest.i]
-        lab = rest.lab
-        self.arrive(lab, rest.k, rest.v, rest.lands, rest.dt, a, b, lab.soc(a) - rest.e)
-        rest.i += 1
-        if rest.i < len(rest.windows):
-            self.queue_rest(rest)
+    def move_key(self, move: _Move) -> float:
+        """A key no larger than that of any label ``move`` makes: departing at or after the
+        window's start, with the charge then (a landing: after the least charge it needs)."""
+        lab, v, lands = move.lab, move.v, move.lands
+        lo = move.window[0]
+        t, s = lo + move.dt, lab.soc(lo) - move.e
+        pos = lab.pos + 1 if self.route is not None else -1
+        if self.is_goal(v, pos):
+            return t
+        if not lands or (self.route is None and self.charging == "partial"):
+            # a partial charge from s at the fastest rate keeps the key at least this
+            return self.key_at(v, t, s, lands)
+        charging = self.ctx.drone.charging
+        target = self.targets.get(pos, charging.full_soc) if self.route is not None else (
+            charging.full_soc
+        )
+        goal = max(target, s)
+        charge = charging.charge_time_s(s, goal) if goal > s else 0.0
+        return self.key_at(v, t + charge, goal, True)
+
+    def queue(self, move: _Move) -> None:
+        key = self.move_key(move)
+        if math.isfinite(key):
+            self.counter += 1
+            heapq.heappush(self.heap, (key, self.counter, move))
+
+    def resume(self, move: _Move) -> None:
+        """The labels of ``move``'s next safe piece; the move queued again for the rest."""
+        if move.more is None:
+            air = self.ctx.airspace
+            assert air is not None  # moves of a search without bookings are never cut
+            lo, hi = move.window
+            move.more = iter_safe_departures(air, move.k, move.dt, lo, hi)
+            first = next(move.more, None)
+            if first is None:
+                return
+            move.window = first
+        a, b = move.window
+        lab = move.lab
+        self.arrive(lab, move.k, move.v, move.lands, move.dt, a, b, lab.soc(a) - move.e)
+        nxt = next(move.more, None)
+        if nxt is not None:
+            move.window = nxt
+            self.queue(move)
 
     def expand(self, lab: _Label) -> None:
         self.next_window(lab)
         ctx, drone = self.ctx, self.ctx.drone
-        air = ctx.airspace if ctx.airspace_busy else None
+        cut = ctx.airspace_busy
         payload = self.request.payload_kg
         for k, lands in self.moves(lab):
             v = int(ctx.network.segments.dst[k])
@@ -355,20 +384,15 @@ class AirspaceSearch:
                     if lo > p1 + EPS_T:
                         continue
                     lo = min(lo, p1)
-                windows = [(lo, p1)] if air is None else safe_departures(air, k, dt, lo, p1)
-                # later windows depart later: their labels are made when their key comes up
-                if windows:
-                    a, b = windows[0]
-                    self.arrive(lab, k, v, lands, dt, a, b, lab.soc(a) - e)
-                if len(windows) > 1:
-                    self.queue_rest(_Rest(lab, k, v, lands, dt, e, windows, 1))
+                # the labels are made when the move's key comes up (most never are)
+                self.queue(_Move(lab, k, v, lands, dt, e, (lo, p1), None if cut else iter(())))
 
     def arrive(
         self, lab: _Label, k: int, v: int, lands: bool, dt: float, a: float, b: float, sa: float
     ) -> None:
         """Labels at ``v`` for the departures ``[a, b]`` of ``lab`` (SoC ``sa`` at ``a``)."""
         pos = lab.pos + 1 if self.route is not None else -1
-        if v == self.dst and (self.route is None or pos == len(self.route) - 1):
+        if self.is_goal(v, pos):
             self.push(_Label(v, pos, a + dt, a + dt, sa, 0.0, True, lab, a, goal=True))
         elif not lands:
             self.push(_Label(v, pos, a + dt, b + dt, sa, lab.slope, False, lab, a))
