@@ -42,7 +42,7 @@ from skyroute.model.airspace import iter_safe_departures
 from skyroute.model.evaluate import SOC_TOLERANCE, Context
 from skyroute.model.request import Request
 from skyroute.model.wind import WindSeries
-from skyroute.planners._airspace_keys import NetworkKeys, network_keys
+from skyroute.planners._airspace_keys import SearchKey, search_key_of
 from skyroute.planners._bounds import (
     EPS_S,
     EPS_T,
@@ -51,7 +51,6 @@ from skyroute.planners._bounds import (
     Charging,
     SearchBudgetExceeded,
     lower_bounds,
-    search_key,
 )
 
 WIND_EDGE_S = 1e-6
@@ -204,7 +203,7 @@ class AirspaceSearch:
     route: Sequence[int] | None = None
     targets: Mapping[int, float] = field(default_factory=dict)
     bounds: Bounds = field(init=False)
-    keys: NetworkKeys | None = field(init=False)
+    key_at: SearchKey = field(init=False)
     labels: dict[tuple[int, int], list[_Label]] = field(default_factory=dict, init=False)
     heap: list[tuple[float, int, _Label | _Move]] = field(default_factory=list, init=False)
     counter: int = field(default=0, init=False)
@@ -216,10 +215,8 @@ class AirspaceSearch:
                 "booked flights waits landed"
             )
         self.bounds = search_bounds(self.ctx, self.request, self.dst)
-        self.keys = (
-            network_keys(self.ctx, self.request, self.dst, self.charging)
-            if self.route is None
-            else None
+        self.key_at = search_key_of(
+            self.ctx, self.request, self.dst, self.charging, self.bounds, self.route is None
         )
 
     @property
@@ -229,13 +226,6 @@ class AirspaceSearch:
     def key(self, lab: _Label) -> float:
         return lab.t0 if lab.goal else self.key_at(lab.node, lab.t0, lab.s0, lab.landed)
 
-    def key_at(self, node: int, t0: float, s0: float, landed: bool) -> float:
-        """The A* key of a label at ``node`` from ``t0`` with charge ``s0`` [s]."""
-        full_first = self.charging == "full" and self.route is None
-        key = search_key(self.bounds, self.ctx.drone, node, t0, s0, landed, full_first)
-        if self.keys is not None:
-            key = max(key, self.keys.key(node, t0, s0, landed))
-        return key
 
     def push(self, lab: _Label) -> None:
         """Queue ``lab`` unless another label dominates it; a stop's later windows are still
