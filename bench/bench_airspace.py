@@ -83,27 +83,37 @@ def _case(name: str, net: Network, n_booked: int, n_new: int, day_s: float) -> l
         elif a.delivered and b.delivered:
             later.append(b.delivery_time_s - a.delivery_time_s)
     ratio = float(np.median(air_ms) / np.median(free_ms))
+    ratio90 = pct(air_ms, 90) / pct(free_ms, 90)
     return [
         name, n_booked, legs, f"{setup:.0f}", n_new, pct(free_ms, 50), pct(free_ms, 90),
-        pct(air_ms, 50), pct(air_ms, 90), f"{ratio:.1f}x", over, pct(later, 50),
-        max(later, default=0.0),
+        pct(air_ms, 50), pct(air_ms, 90), f"{ratio:.1f}x", f"{ratio90:.1f}x", over,
+        pct(later, 50), max(later, default=0.0),
     ]
 
 
-def run(quick: bool = False) -> str:
+def run(quick: bool = False, cases: tuple[str, ...] = ("sydney", "10k")) -> str:
     """The table: per network, compute ms with the air unchecked and around the bookings."""
     day = 12 * 3600.0
-    sydney = load_network().scaled(10)
-    rows = [_case("sydney-cbd x10", sydney, 200 if quick else 2000, 20 if quick else 100, day)]
-    big = synthetic_network(10_000, 5)
-    rows.append(_case("synthetic 10k", big, 2000 if quick else 20_000, 10 if quick else 40, day))
+    rows = []
+    if "sydney" in cases:
+        sydney = load_network().scaled(10)
+        rows.append(
+            _case("sydney-cbd x10", sydney, 200 if quick else 2000, 20 if quick else 100, day)
+        )
+    if "10k" in cases:
+        big = synthetic_network(10_000, 5)
+        rows.append(
+            _case("synthetic 10k", big, 2000 if quick else 20_000, 10 if quick else 40, day)
+        )
     return table(
         ["network", "booked", "legs", "setup s", "requests", "free p50 ms", "free p90 ms",
-         "booked p50 ms", "booked p90 ms", "p50 ratio", "over budget", "later p50 s",
-         "later max s"],
+         "booked p50 ms", "booked p90 ms", "p50 ratio", "p90 ratio", "over budget",
+         "later p50 s", "later max s"],
         rows,
     )
 
 
 if __name__ == "__main__":
-    print(run())
+    import sys
+
+    print(run(cases=tuple(sys.argv[1:]) or ("sydney", "10k")))

@@ -26,7 +26,7 @@ along a walk).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -78,39 +78,43 @@ class SearchKey:
     energy_soc: list[float]
     full_first: bool
     stop: StopKey | None = None
+    _c: tuple[float, ...] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        d, ch = self.drone, self.drone.charging
+        cap = d.capacity_j
+        consts = (d.reserve_fraction, d.takeoff_j / cap, d.landing_j / cap, ch.full_soc,
+                  ch.min_seconds_per_soc, cap, (d.takeoff_j + d.landing_j) / cap)
+        object.__setattr__(self, "_c", consts)
 
     def __call__(self, node: int, t0: float, s0: float, landed: bool) -> float:
         """``t0`` plus a lower bound on the rest of the trip from ``node`` with charge ``s0``
         at ``t0`` [s]."""
-        drone = self.drone
-        cap = drone.capacity_j
-        reserve = drone.reserve_fraction
-        ch = drone.charging
-        sec_per_soc = ch.min_seconds_per_soc
-        tk = drone.takeoff_j / cap if landed else 0.0
+        reserve, takeoff, landing, full_soc, sec_per_soc, cap, cycle = self._c
+        tk = takeoff if landed else 0.0
         # as skyroute.planners._bounds.search_key
         short = self.energy_soc[node] + tk - (s0 - reserve)
         if short > 0 and self.full_first:
-            short = max(short, ch.full_soc - s0)
+            short = max(short, full_soc - s0)
         key = t0 + self.time_s[node] + (short * sec_per_soc if short > 0 else 0.0)
         stop = self.stop
         if stop is None:
             return key
         # as skyroute.planners._full_numba._key
-        full_soc = ch.full_soc
         direct = math.inf
         if s0 - tk - stop.energy_soc[node] >= reserve - SOC_TOLERANCE:
             direct = stop.time_s[node]
-        first = full_soc - s0 + tk + drone.landing_j / cap
-        via_b = sec_per_soc * first + stop.charge_s[node]
-        if s0 - tk <= full_soc - drone.takeoff_j / cap:
+        via_b = sec_per_soc * (full_soc - s0 + tk + landing) + stop.charge_s[node]
+        if s0 - tk <= full_soc - takeoff:
             more = stop.batteries[node] - 2.0
             if (s0 - reserve + SOC_TOLERANCE - tk) * cap < stop.first_battery_j[node] * (
                 1.0 - 1e-9
             ):
                 more += 1.0
-            via_b += sec_per_soc * (drone.takeoff_j + drone.landing_j) / cap * max(0.0, more)
-        return max(key, t0 + min(direct, via_b))
+            if more > 0.0:
+                via_b += sec_per_soc * cycle * more
+        bound = direct if direct < via_b else via_b
+        return key if key > t0 + bound else t0 + bound
 
 
 def search_key_of(

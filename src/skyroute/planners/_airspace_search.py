@@ -204,6 +204,7 @@ class AirspaceSearch:
     targets: Mapping[int, float] = field(default_factory=dict)
     bounds: Bounds = field(init=False)
     key_at: SearchKey = field(init=False)
+    full_soc: float = field(init=False)
     labels: dict[tuple[int, int], list[_Label]] = field(default_factory=dict, init=False)
     heap: list[tuple[float, int, _Label | _Move]] = field(default_factory=list, init=False)
     counter: int = field(default=0, init=False)
@@ -215,6 +216,7 @@ class AirspaceSearch:
                 "booked flights waits landed"
             )
         self.bounds = search_bounds(self.ctx, self.request, self.dst)
+        self.full_soc = self.ctx.drone.charging.full_soc
         self.key_at = search_key_of(
             self.ctx, self.request, self.dst, self.charging, self.bounds, self.route is None
         )
@@ -309,23 +311,29 @@ class AirspaceSearch:
 
     def move_key(self, move: _Move) -> float:
         """A key no larger than that of any label ``move`` makes: departing at or after the
-        window's start, with the charge then (a landing: after the least charge it needs)."""
+        window's start, with the charge then (a landing: after the least charge it needs;
+        charging to a target, stop labels do not gain charge in their window)."""
         lab, v, lands = move.lab, move.v, move.lands
         lo = move.window[0]
-        t, s = lo + move.dt, lab.soc(lo) - move.e
-        pos = lab.pos + 1 if self.route is not None else -1
-        if self.is_goal(v, pos):
-            return t
-        if not lands or (self.route is None and self.charging == "partial"):
-            # a partial charge from s at the fastest rate keeps the key at least this
-            return self.key_at(v, t, s, lands)
-        charging = self.ctx.drone.charging
-        target = self.targets.get(pos, charging.full_soc) if self.route is not None else (
-            charging.full_soc
-        )
-        goal = max(target, s)
-        charge = charging.charge_time_s(s, goal) if goal > s else 0.0
-        return self.key_at(v, t + charge, goal, True)
+        t = lo + move.dt
+        s = (lab.s0 + (lo - lab.t0) * lab.slope if lab.slope else lab.s0) - move.e
+        if self.route is None:
+            if v == self.dst:
+                return t
+            if not lands or self.charging == "partial":
+                # a partial charge from s at the fastest rate keeps the key at least this
+                return self.key_at(v, t, s, lands)
+            target = self.full_soc
+        else:
+            pos = lab.pos + 1
+            if pos == len(self.route) - 1 and v == self.dst:
+                return t
+            if not lands:
+                return self.key_at(v, t, s, False)
+            target = self.targets.get(pos, self.full_soc)
+        if target <= s:
+            return self.key_at(v, t, s, True)
+        return self.key_at(v, t + self.ctx.drone.charging.charge_time_s(s, target), target, True)
 
     def queue(self, move: _Move) -> None:
         key = self.move_key(move)
@@ -357,9 +365,11 @@ class AirspaceSearch:
         ctx, drone = self.ctx, self.ctx.drone
         cut = ctx.airspace_busy
         payload = self.request.payload_kg
+        pieces = wind_pieces(ctx, lab.t0, lab.t1)
+        dst = ctx.network.segments.dst
         for k, lands in self.moves(lab):
-            v = int(ctx.network.segments.dst[k])
-            for p0, p1 in wind_pieces(ctx, lab.t0, lab.t1):
+            v = int(dst[k])
+            for p0, p1 in pieces:
                 dt, base, feasible, _ = ctx.segment(payload, p0, k)
                 if not feasible or not math.isfinite(base):
                     continue
