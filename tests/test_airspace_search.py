@@ -131,3 +131,31 @@ def test_index_follows_bookings_and_releases(crowded) -> None:
     assert after == safe_departures(Windowed(air), k, d, 0.0, math.inf)
     air.release("late")
     assert safe_departures(air, k, d, 0.0, math.inf) == before
+
+
+def test_random_family_instance_that_lost_a_later_stop_window() -> None:
+    """Seed 1130 of the randomized family (outside the suite's range): the search delivered
+    91 s after the brute force, and called it proven, when a stop's first window was dominated
+    and its later windows were dropped with it."""
+    from test_airspace_oracle import check_outcome, outcome
+
+    check_outcome(outcome(1130, "full"))
+
+
+def test_touching_forbidden_intervals_leave_their_common_end_safe(crowded) -> None:
+    # Two booked legs leave station u 10 s apart (2 h) on two other corridors: a new leg from
+    # u may not leave within 5 s of either, (95, 105) and (105, 115), and leaving at exactly
+    # 105 s is 5 s from both, which the headway allows.
+    net = crowded.network
+    seg = net.segments
+    u = next(v for v in range(net.n_stations) if net.out_segments(v).stop
+             - net.out_segments(v).start >= 3)
+    k1, k2, k3 = range(net.out_segments(u).start, net.out_segments(u).start + 3)
+    air = MemoryAirspaceCalendar.for_network(net)
+    air.book("a", [(k1, 100.0, 100.0 + float(net.length_m[k1]) / 12.0)])
+    air.book("b", [(k2, 110.0, 110.0 + float(net.length_m[k2]) / 12.0)])
+    assert len({int(seg.dst[k]) for k in (k1, k2, k3)}) == 3
+    assert air.forbidden_index(k3, 60.0) == ([95.0, 105.0], [105.0, 115.0])
+    expected = [(0.0, 95.0), (105.0, 105.0), (115.0, 200.0)]
+    assert safe_departures(air, k3, 60.0, 0.0, 200.0) == expected
+    assert safe_departures(Windowed(air), k3, 60.0, 0.0, 200.0) == expected
