@@ -14,7 +14,9 @@ A label says: at node ``v`` the drone can leave at any time ``tau`` in the windo
   pad allows after the charge (charging and holding on the pad until the air is free).
 * Flying segment ``k`` from a window: the window is cut into wind states (one price each),
   then by the reserve, then by the safe departures of ``k``
-  (:func:`skyroute.model.airspace.iter_safe_departures`), one label per piece.
+  (:func:`skyroute.model.airspace.iter_safe_departures`), one label per piece. Each such move
+  is queued under a key no larger than any of its labels' and cut only when that key comes
+  up, one piece at a time (most moves never are).
 * A landing is made at the earliest arrival of a piece when the state of charge does not
   grow with time; a landing while the state of charge grows (a partial charge still running)
   arrives at the start of each pad interval it can use (more charge, same pad start).
@@ -22,7 +24,10 @@ A label says: at node ``v`` the drone can leave at any time ``tau`` in the windo
 Label A dominates B at the same node (and route position) when A's window contains B's and its
 charge is at least B's throughout, and A is airborne if B is. Labels are expanded in order of
 ``t0`` plus an admissible bound (the straight line at the fastest speed of any wind state
-still to come, and the charging its least energy needs); the first goal expanded is optimal.
+still to come, and the charging its least energy needs; in a constant wind also the network
+potentials of :mod:`skyroute.planners._airspace_keys`); the first goal expanded is optimal.
+A stop's later pad windows are made one at a time, when the one before is expanded or
+dominated.
 Windows end ``WIND_EDGE_S`` before a wind change, so the search is exact to that margin.
 """
 
