@@ -14,7 +14,9 @@ A label says: at node ``v`` the drone can leave at any time ``tau`` in the windo
   pad allows after the charge (charging and holding on the pad until the air is free).
 * Flying segment ``k`` from a window: the window is cut into wind states (one price each),
   then by the reserve, then by the safe departures of ``k``
-  (:func:`skyroute.model.airspace.safe_departures`), one label per piece.
+  (:func:`skyroute.model.airspace.iter_safe_departures`), one label per piece. Each such move
+  is queued under a key no larger than any of its labels' and cut only when that key comes
+  up, one piece at a time (most moves never are).
 * A landing is made at the earliest arrival of a piece when the state of charge does not
   grow with time; a landing while the state of charge grows (a partial charge still running)
   arrives at the start of each pad interval it can use (more charge, same pad start).
@@ -22,7 +24,10 @@ A label says: at node ``v`` the drone can leave at any time ``tau`` in the windo
 Label A dominates B at the same node (and route position) when A's window contains B's and its
 charge is at least B's throughout, and A is airborne if B is. Labels are expanded in order of
 ``t0`` plus an admissible bound (the straight line at the fastest speed of any wind state
-still to come, and the charging its least energy needs); the first goal expanded is optimal.
+still to come, and the charging its least energy needs; in a constant wind also the network
+potentials of :mod:`skyroute.planners._airspace_keys`); the first goal expanded is optimal.
+A stop's later pad windows are made one at a time, when the one before is expanded or
+dominated.
 Windows end ``WIND_EDGE_S`` before a wind change, so the search is exact to that margin.
 """
 
@@ -38,10 +43,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from skyroute.errors import ValidationError
-from skyroute.model.airspace import safe_departures
+from skyroute.model.airspace import iter_safe_departures
 from skyroute.model.evaluate import SOC_TOLERANCE, Context
 from skyroute.model.request import Request
 from skyroute.model.wind import WindSeries
+from skyroute.planners._airspace_keys import SearchKey, search_key_of
 from skyroute.planners._bounds import (
     EPS_S,
     EPS_T,
@@ -50,7 +56,6 @@ from skyroute.planners._bounds import (
     Charging,
     SearchBudgetExceeded,
     lower_bounds,
-    search_key,
 )
 
 WIND_EDGE_S = 1e-6
@@ -76,6 +81,23 @@ class _Label:
 
     def soc(self, tau: float) -> float:
         return self.s0 + (tau - self.t0) * self.slope if self.slope else self.s0
+
+
+@dataclass(slots=True)
+class _Move:
+    """One leg ``k`` to ``v`` from ``lab``, departing in ``window`` (flight time ``dt``,
+    energy ``e`` as a fraction of the battery), made into labels only when its key comes up:
+    first cut by the leg's safe departures (``more``, None until then), then one safe piece
+    at a time."""
+
+    lab: _Label
+    k: int
+    v: int
+    lands: bool
+    dt: float
+    e: float
+    window: tuple[float, float]
+    more: Iterator[tuple[float, float]] | None = None
 
 
 def _dominates(a: _Label, b: _Label) -> bool:
@@ -186,8 +208,10 @@ class AirspaceSearch:
     route: Sequence[int] | None = None
     targets: Mapping[int, float] = field(default_factory=dict)
     bounds: Bounds = field(init=False)
+    key_at: SearchKey = field(init=False)
+    full_soc: float = field(init=False)
     labels: dict[tuple[int, int], list[_Label]] = field(default_factory=dict, init=False)
-    heap: list[tuple[float, int, _Label]] = field(default_factory=list, init=False)
+    heap: list[tuple[float, int, _Label | _Move]] = field(default_factory=list, init=False)
     counter: int = field(default=0, init=False)
 
     def __post_init__(self) -> None:
@@ -197,27 +221,34 @@ class AirspaceSearch:
                 "booked flights waits landed"
             )
         self.bounds = search_bounds(self.ctx, self.request, self.dst)
+        self.full_soc = self.ctx.drone.charging.full_soc
+        self.key_at = search_key_of(
+            self.ctx, self.request, self.dst, self.charging, self.bounds, self.route is None
+        )
 
     @property
     def rate(self) -> float:
         return 1.0 / self.ctx.drone.charging.min_seconds_per_soc
 
     def key(self, lab: _Label) -> float:
-        if lab.goal:
-            return lab.t0
-        full_first = self.charging == "full" and self.route is None
-        return search_key(
-            self.bounds, self.ctx.drone, lab.node, lab.t0, lab.s0, lab.landed, full_first
-        )
+        return lab.t0 if lab.goal else self.key_at(lab.node, lab.t0, lab.s0, lab.landed)
+
 
     def push(self, lab: _Label) -> None:
+        """Queue ``lab`` unless another label dominates it; a stop's later windows are still
+        made, one at a time, when its first one is dominated."""
+        if not self.admit(lab):
+            self.next_window(lab)
+
+    def admit(self, lab: _Label) -> bool:
+        """Queue ``lab``; False when a label of its bucket dominates it (not queued)."""
         key = self.key(lab)
         if not math.isfinite(key):
-            return
+            return True  # no plan goes on from it, nor from its later windows
         bucket = self.labels.setdefault((-1, -1) if lab.goal else (lab.node, lab.pos), [])
         for other in bucket:
             if not other.dead and _dominates(other, lab):
-                return
+                return False
         for other in bucket:
             if not other.dead and _dominates(lab, other):
                 other.dead = True
@@ -225,6 +256,7 @@ class AirspaceSearch:
         bucket.append(lab)
         self.counter += 1
         heapq.heappush(self.heap, (key, self.counter, lab))
+        return True
 
     def run(self, max_expansions: int | None = None) -> _Label | None:
         """The optimal goal label, or None when no plan exists."""
@@ -233,8 +265,13 @@ class AirspaceSearch:
         self.push(_Label(self.src, pos, release, math.inf, 1.0, 0.0, True, None, math.nan))
         budget = max_expansions
         while self.heap:
-            _, _, lab = heapq.heappop(self.heap)
+            _, _, item = heapq.heappop(self.heap)
+            if isinstance(item, _Move):
+                self.resume(item)
+                continue
+            lab = item
             if lab.dead:
+                self.next_window(lab)
                 continue
             if lab.goal:
                 return lab
@@ -263,17 +300,81 @@ class AirspaceSearch:
                 out.append((k, True))
         return out
 
-    def expand(self, lab: _Label) -> None:
-        if lab.later is not None:  # the stop's next window, made only now (its key is no smaller)
+    def next_window(self, lab: _Label) -> None:
+        """A stop's next window, made only once its current one is expanded or dominated (its
+        key is no smaller); the one after it too while they are dominated."""
+        while lab.later is not None:
             nxt = next(lab.later, None)
-            if nxt is not None:
-                self.push(dataclasses.replace(lab, t0=nxt[0], t1=nxt[1], dead=False))
+            if nxt is None:
+                return
+            lab = dataclasses.replace(lab, t0=nxt[0], t1=nxt[1], dead=False)
+            if self.admit(lab):
+                return
+
+    def is_goal(self, v: int, pos: int) -> bool:
+        return v == self.dst and (self.route is None or pos == len(self.route) - 1)
+
+    def move_key(self, move: _Move) -> float:
+        """A key no larger than that of any label ``move`` makes: departing at or after the
+        window's start, with the charge then (a landing: after the least charge it needs;
+        charging to a target, stop labels do not gain charge in their window)."""
+        lab, v, lands = move.lab, move.v, move.lands
+        lo = move.window[0]
+        t = lo + move.dt
+        s = (lab.s0 + (lo - lab.t0) * lab.slope if lab.slope else lab.s0) - move.e
+        if self.route is None:
+            if v == self.dst:
+                return t
+            if not lands or self.charging == "partial":
+                # a partial charge from s at the fastest rate keeps the key at least this
+                return self.key_at(v, t, s, lands)
+            target = self.full_soc
+        else:
+            pos = lab.pos + 1
+            if pos == len(self.route) - 1 and v == self.dst:
+                return t
+            if not lands:
+                return self.key_at(v, t, s, False)
+            target = self.targets.get(pos, self.full_soc)
+        if target <= s:
+            return self.key_at(v, t, s, True)
+        return self.key_at(v, t + self.ctx.drone.charging.charge_time_s(s, target), target, True)
+
+    def queue(self, move: _Move) -> None:
+        key = self.move_key(move)
+        if math.isfinite(key):
+            self.counter += 1
+            heapq.heappush(self.heap, (key, self.counter, move))
+
+    def resume(self, move: _Move) -> None:
+        """The labels of ``move``'s next safe piece; the move queued again for the rest."""
+        if move.more is None:
+            air = self.ctx.airspace
+            assert air is not None  # moves of a search without bookings are never cut
+            lo, hi = move.window
+            move.more = iter_safe_departures(air, move.k, move.dt, lo, hi)
+            first = next(move.more, None)
+            if first is None:
+                return
+            move.window = first
+        a, b = move.window
+        lab = move.lab
+        self.arrive(lab, move.k, move.v, move.lands, move.dt, a, b, lab.soc(a) - move.e)
+        nxt = next(move.more, None)
+        if nxt is not None:
+            move.window = nxt
+            self.queue(move)
+
+    def expand(self, lab: _Label) -> None:
+        self.next_window(lab)
         ctx, drone = self.ctx, self.ctx.drone
-        air = ctx.airspace if ctx.airspace_busy else None
+        cut = ctx.airspace_busy
         payload = self.request.payload_kg
+        pieces = wind_pieces(ctx, lab.t0, lab.t1)
+        dst = ctx.network.segments.dst
         for k, lands in self.moves(lab):
-            v = int(ctx.network.segments.dst[k])
-            for p0, p1 in wind_pieces(ctx, lab.t0, lab.t1):
+            v = int(dst[k])
+            for p0, p1 in pieces:
                 dt, base, feasible, _ = ctx.segment(payload, p0, k)
                 if not feasible or not math.isfinite(base):
                     continue
@@ -288,16 +389,15 @@ class AirspaceSearch:
                     if lo > p1 + EPS_T:
                         continue
                     lo = min(lo, p1)
-                windows = [(lo, p1)] if air is None else safe_departures(air, k, dt, lo, p1)
-                for a, b in windows:
-                    self.arrive(lab, k, v, lands, dt, a, b, lab.soc(a) - e)
+                # the labels are made when the move's key comes up (most never are)
+                self.queue(_Move(lab, k, v, lands, dt, e, (lo, p1), None if cut else iter(())))
 
     def arrive(
         self, lab: _Label, k: int, v: int, lands: bool, dt: float, a: float, b: float, sa: float
     ) -> None:
         """Labels at ``v`` for the departures ``[a, b]`` of ``lab`` (SoC ``sa`` at ``a``)."""
         pos = lab.pos + 1 if self.route is not None else -1
-        if v == self.dst and (self.route is None or pos == len(self.route) - 1):
+        if self.is_goal(v, pos):
             self.push(_Label(v, pos, a + dt, a + dt, sa, 0.0, True, lab, a, goal=True))
         elif not lands:
             self.push(_Label(v, pos, a + dt, b + dt, sa, lab.slope, False, lab, a))
