@@ -246,3 +246,22 @@ def test_a_shared_airspace_copy_and_its_source_each_see_only_their_own_legs(
     s00 = net.index("S00")
     assert [o for _t, o in copy.point_passes(s00, -math.inf, math.inf)] == ["a", "b"]
     assert [o for _t, o in source.point_passes(s00, -math.inf, math.inf)] == ["a", "c"]
+
+
+def test_a_shared_copy_on_flight_levels_keeps_each_direction_its_own(grid_path: Path) -> None:
+    """With two levels a corridor's directions are two resources; a copy booking the
+    direction u -> v with u > v must not write into its source's list."""
+    from skyroute.model.levels import corridor_key, levelled
+    from skyroute.service.mirror import SharedAirspace
+
+    net = levelled(load_network(grid_path).scaled(GRID_SCALE), 2)
+    u, v = net.index("S11"), net.index("S00")
+    assert u > v
+    assert corridor_key(net, u, v) == (u, v)
+    back = net.segment_index(u, v)
+    source = SharedAirspace.empty(net, find_crossings(net), HEADWAY_S)
+    source.book("a", [(back, T0, T0 + 60)])
+    copy = source.share()
+    copy.book("b", [(back, T0 + 100, T0 + 160)])
+    assert [o for *_t, o in source.corridor_passes(u, v, -math.inf, math.inf)] == ["a"]
+    assert [o for *_t, o in copy.corridor_passes(u, v, -math.inf, math.inf)] == ["a", "b"]

@@ -40,6 +40,7 @@ from numpy.typing import NDArray
 
 from skyroute.errors import ValidationError
 from skyroute.model.crossings import Crossings, find_crossings
+from skyroute.model.intervals import safe_within
 from skyroute.model.levels import corridor_key
 from skyroute.model.network import Network
 
@@ -319,7 +320,7 @@ class MemoryAirspaceCalendar:
         h = self.headway_s
         seg = self.network.segments
         u, v = int(seg.src[k]), int(seg.dst[k])
-        rows = self._corridor.get((min(u, v), max(u, v)), [])
+        rows = self._corridor.get(corridor_key(self.network, u, v), [])
         b0 = np.fromiter((r[0] for r in rows), np.float64, len(rows))
         b1 = np.fromiter((r[1] for r in rows), np.float64, len(rows))
         same = np.fromiter((r[2] == (u < v) for r in rows), np.bool_, len(rows))
@@ -516,30 +517,9 @@ def iter_safe_departures(
     """
     if isinstance(air, MemoryAirspaceCalendar):
         los, his = air.forbidden_index(k, duration_s)
-        return _safe_within(los, his, bisect_right(his, lo_s), lo_s, hi_s)
+        return safe_within(los, his, bisect_right(his, lo_s), lo_s, hi_s)
     forbidden = forbidden_departures(air, k, duration_s, lo_s, hi_s)
-    return _safe_within([f[0] for f in forbidden], [f[1] for f in forbidden], 0, lo_s, hi_s)
-
-
-def _safe_within(
-    los: Sequence[float], his: Sequence[float], i: int, lo_s: float, hi_s: float
-) -> Iterator[tuple[float, float]]:
-    """The closed complement in ``[lo_s, hi_s]`` of the sorted disjoint open intervals
-    ``(los[j], his[j])`` from ``j = i`` on (the first whose end is after ``lo_s``)."""
-    t = lo_s
-    n = len(los)
-    while i < n:
-        lo, hi = los[i], his[i]
-        if lo >= hi_s:
-            break
-        if lo >= t:
-            yield t, lo
-        if hi > t:
-            t = hi
-        if t > hi_s:
-            return
-        i += 1
-    yield t, hi_s
+    return safe_within([f[0] for f in forbidden], [f[1] for f in forbidden], 0, lo_s, hi_s)
 
 
 def leg_conflicts(

@@ -46,6 +46,7 @@ from sqlalchemy.orm import Session
 from skyroute.errors import ValidationError
 from skyroute.model.airspace import BookedLeg, MemoryAirspaceCalendar
 from skyroute.model.crossings import Crossings
+from skyroute.model.levels import corridor_key
 from skyroute.model.network import Network
 from skyroute.model.pads import MemoryPadCalendar
 
@@ -112,7 +113,7 @@ class SharedAirspace(MemoryAirspaceCalendar):
     def _insert(self, leg: BookedLeg) -> None:
         seg = self.network.segments
         u, v = int(seg.src[leg.segment]), int(seg.dst[leg.segment])
-        key = (min(u, v), max(u, v))
+        key = corridor_key(self.network, u, v)  # one direction's own with flight levels
         if ("corridor", key) not in self._mine:
             self._corridor[key] = list(self._corridor.get(key, ()))
             self._mine.add(("corridor", key))
