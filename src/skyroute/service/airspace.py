@@ -202,4 +202,4 @@ def query_airspace(
     if math.isfinite(to_s):
         query = query.where(AirspaceLeg.depart_s < to_s)
     query = query.order_by(AirspaceLeg.depart_s, AirspaceLeg.id).limit(limit)
-    return [(row, op) for row, op in session.execute(query).tuples()]
+    return [(row, op) for row, op in session.execute(query)]

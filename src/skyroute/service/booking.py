@@ -492,7 +492,7 @@ def query_reservations(
     if math.isfinite(to_s):
         query = query.where(PadReservation.start_s < to_s)
     query = query.order_by(PadReservation.station, PadReservation.pad, PadReservation.start_s)
-    return [(row, op) for row, op in session.execute(query.limit(limit)).tuples()]
+    return [(row, op) for row, op in session.execute(query.limit(limit))]
 
 
 def plan_of(booking: Booking) -> dict[str, Any]:
