@@ -11,9 +11,12 @@ For each module it copies ``src``, ``tests`` and ``pyproject.toml`` into a scrat
 appends a ``[tool.mutmut]`` table that mutates only that module and selects the test files
 mapped to it below, runs ``mutmut run`` there (mutmut first records which of those tests
 reach each function, then runs only those tests against each of the function's mutants) and
-prints one Markdown row per module: mutants, killed, survived, timeouts, others, score
-(killed + timeouts over all tested). The survivors' names are written to
-``<scratch>/survivors-<module>.txt`` and can be shown with ``mutmut show NAME`` in that folder.
+prints one Markdown row per module: mutants, killed, survived, timeouts, without tests,
+others, and the score: killed over every mutant (a timeout, a mutant no test reaches and a
+mutant not checked count against it). The survivors' names (every mutant not killed) are
+written to ``<scratch>/survivors-<module>.txt`` and can be shown with ``mutmut show NAME`` in
+that folder. ``--tests`` replaces the mapped test selection for one run (e.g. to measure a
+module against the tests it had before new ones were added).
 
 The compiled kernels (``_optimal_numba.py``, ``_pad_kernels.py``) are not mutated: mutmut
 replaces each function by a trampoline, which numba cannot compile. mutmut also leaves
@@ -55,9 +58,13 @@ MODULES: dict[str, list[str]] = {
                             "test_regressions_planners.py", "test_optimal_python_engine.py"],
     "simulation/simulator.py": ["test_simulator.py", "test_regressions_simulation.py",
                                 "test_experiment.py"],
-    "simulation/workload.py": ["test_regressions_simulation.py", "test_experiment.py"],
-    "simulation/report.py": ["test_regressions_simulation.py", "test_experiment.py",
-                             "test_regressions_proven.py"],
+    # The report and the claims are tested on hand-made plans and results, without running
+    # an experiment (test_experiment.py made each report mutant's run take minutes).
+    "simulation/workload.py": ["test_workload.py"],
+    "simulation/report.py": ["test_report.py"],
+    "simulation/claims.py": ["test_claims.py"],
+    "io/geojson.py": ["test_geojson.py", "test_network.py"],
+    "service/booking.py": ["service/test_booking_unit.py"],
 }
 
 STATUS = re.compile(r"^\s*(\S+): (killed|survived|timeout|suspicious|no tests|skipped|"
@@ -105,7 +112,7 @@ def run_module(
     counts: dict[str, int] = {}
     for _, s in status:
         counts[s] = counts.get(s, 0) + 1
-    survivors = [name for name, s in status if s == "survived"]
+    survivors = [name for name, s in status if s != "killed"]
     (scratch / f"survivors-{Path(module).stem}.txt").write_text("\n".join(survivors) + "\n")
     return {"module": module, "counts": counts, "wall_s": wall, "scratch": scratch,
             "survivors": survivors}
@@ -114,25 +121,33 @@ def run_module(
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("modules", nargs="*", help="modules under src/skyroute (default: all)")
-    parser.add_argument("--max-children", type=int, default=2, help="parallel mutant runs")
+    parser.add_argument("--max-children", type=int, default=1, help="parallel mutant runs")
     parser.add_argument("--only", type=Path, default=None,
                         help="re-run just the mutants named in this file (one per line, e.g. a "
                              "survivors-<module>.txt of an earlier run), for one module")
+    parser.add_argument("--tests", default=None,
+                        help="comma-separated test files (under tests/) to use instead of the "
+                             "module's mapped ones")
     args = parser.parse_args()
     modules = args.modules or list(MODULES)
-    print("| module | mutants | killed | survived | timeout | other | score % | wall s |")
-    print("|---|---|---|---|---|---|---|---|")
+    unknown = [m for m in modules if m not in MODULES]
+    if unknown:
+        parser.error(f"modules: got {', '.join(unknown)}, expected some of {', '.join(MODULES)}")
+    print("| module | mutants | killed | survived | timeout | no tests | other | "
+          "score % (killed / all) | wall s |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for module in modules:
         only = args.only.read_text().split() if args.only else None
-        r = run_module(module, MODULES[module], args.max_children, only)
+        tests = args.tests.split(",") if args.tests else MODULES[module]
+        r = run_module(module, tests, args.max_children, only)
         c: dict[str, int] = r["counts"]  # type: ignore[assignment]
         total = sum(c.values())
         killed, survived, timeout = c.get("killed", 0), c.get("survived", 0), c.get("timeout", 0)
-        other = total - killed - survived - timeout
-        tested = killed + survived + timeout
-        score = 100.0 * (killed + timeout) / tested if tested else float("nan")
-        print(f"| {module} | {total} | {killed} | {survived} | {timeout} | {other} | "
-              f"{score:.1f} | {r['wall_s']:.0f} |", flush=True)
+        untested = c.get("no tests", 0)
+        other = total - killed - survived - timeout - untested
+        score = 100.0 * killed / total if total else float("nan")
+        print(f"| {module} | {total} | {killed} | {survived} | {timeout} | {untested} | "
+              f"{other} | {score:.1f} | {r['wall_s']:.0f} |", flush=True)
         print(f"<!-- survivors listed in {r['scratch']}/survivors-{Path(module).stem}.txt -->",
               flush=True)
     return 0
