@@ -60,9 +60,10 @@ MODULES: dict[str, list[str]] = {
                                 "test_experiment.py"],
     # The report and the claims are tested on hand-made plans and results, without running
     # an experiment (test_experiment.py made each report mutant's run take minutes).
-    "simulation/workload.py": ["test_workload.py"],
-    "simulation/report.py": ["test_report.py"],
-    "simulation/claims.py": ["test_claims.py"],
+    "simulation/workload.py": ["test_workload.py", "test_regressions_simulation.py"],
+    "simulation/report.py": ["test_report.py", "test_regressions_simulation.py",
+                             "test_regressions_proven.py::test_report_counts_unproven_plans"],
+    "simulation/claims.py": ["test_claims.py", "test_regressions_simulation.py"],
     "io/geojson.py": ["test_geojson.py", "test_network.py"],
     "service/booking.py": ["service/test_booking_unit.py"],
 }

@@ -210,3 +210,277 @@ def test_flown_through_is_read_from_the_legs() -> None:
     assert p.flown_through == 1  # C flown through, D a stop
     assert p.flight_s == pytest.approx(35.0)
     assert _plan("q", "x", 1.0, legs=(f, g, h)).flown_through == 2
+
+
+# ------------------------------------------------------------ what each claim reports
+from skyroute.simulation.claims import (  # noqa: E402
+    MIN_BIN_REQUESTS,
+    WIND_GROUPS_DEG,
+    node_bins,
+    wind_group_means,
+)
+from skyroute.simulation.seed_text import paraphrase  # noqa: E402
+
+
+def test_claim_fields_and_where_it_is_made() -> None:
+    t = {k: [1.0, 1.0] for k in SEED}
+    c = claim_exhaustive_fastest(outcomes(t))
+    assert (c.key, c.topic) == ("time.exhaustive_fastest", "delivery time")
+    assert c.text == paraphrase("time.exhaustive_fastest").text
+    assert c.where == paraphrase("time.exhaustive_fastest").where
+    assert MIN_BIN_REQUESTS == 10
+    assert WIND_GROUPS_DEG == ((0.0, 45.0), (45.0, 90.0), (90.0, 135.0), (135.0, 180.0))
+
+
+def test_exhaustive_fastest_evidence_lists_the_means_in_increasing_order_and_the_ties() -> None:
+    t = {"los": [0.8, 0.8], "dijkstra": [0.5, 0.5], "exhaustive": [0.4, 0.6],
+         "bellman_ford": [1.0, 3.0]}
+    c = claim_exhaustive_fastest(outcomes(t))
+    assert c.verdict == "confirmed"
+    # ties keep the order of the seed's planners (dijkstra before exhaustive)
+    assert c.evidence == ("dijkstra 0.500 h, exhaustive 0.500 h, los 0.800 h, bellman_ford "
+                          "2.000 h (mean over the 2 requests all delivered); tied with dijkstra")
+    t["dijkstra"] = [0.7, 0.7]
+    c = claim_exhaustive_fastest(outcomes(t))
+    assert c.evidence == ("exhaustive 0.500 h, dijkstra 0.700 h, los 0.800 h, bellman_ford "
+                          "2.000 h (mean over the 2 requests all delivered)")
+
+
+def test_claims_not_checked_say_why() -> None:
+    only_ex = outcomes({"exhaustive": [1.0]})
+    assert claim_exhaustive_fastest(only_ex).evidence == (
+        "needs exhaustive and another seed planner")
+    assert claim_exhaustive_lowest_energy(only_ex).evidence == (
+        "needs exhaustive and another seed planner")
+    # optimal is not one of the seed's planners
+    assert claim_exhaustive_fastest(outcomes({"exhaustive": [1.0], "optimal": [1.0]})
+                                    ).verdict == "not checked"
+    apart = outcomes({"exhaustive": [1.0, NAN], "los": [NAN, 1.0]})
+    for claim in (claim_exhaustive_fastest, claim_exhaustive_lowest_energy):
+        c = claim(apart)
+        assert (c.verdict, c.evidence) == ("not checked", "no request delivered by every planner")
+    c = claim_los_faster_than_others(outcomes({"los": [1.0, NAN], "dijkstra": [NAN, 1.0]}))
+    assert (c.verdict, c.evidence) == ("not checked", "no request delivered by every planner")
+    c = claim_los_faster_than_others(outcomes({"los": [1.0], "exhaustive": [0.5]}))
+    assert (c.verdict, c.evidence) == ("not checked",
+                                       "needs los and another of the seed's methods")
+    c = claim_los_faster_than_others(outcomes({"dijkstra": [1.0], "bellman_ford": [0.5]}))
+    assert c.verdict == "not checked"
+    c = claim_flagships_identical(outcomes({"dijkstra": [1.0], "los": [1.0]}))
+    assert (c.verdict, c.evidence) == ("not checked", "needs at least two of the flagships")
+    c = claim_energy_bf_low_counts(outcomes({"energy_bellman_ford": [1.0], "los": [1.0]}))
+    assert (c.verdict, c.evidence) == ("not checked", "needs energy_bellman_ford and dijkstra")
+    c = claim_flagships_below_los(outcomes({"dijkstra": [1.0]}))
+    assert (c.verdict, c.evidence) == ("not checked", "needs dijkstra and los")
+    c = claim_energy_bf_below_flagships(outcomes({"dijkstra": [1.0, NAN],
+                                                  "energy_bellman_ford": [NAN, 1.0]}))
+    assert (c.verdict, c.evidence) == ("not checked", "no request delivered by both")
+    c = claim_optimal_fastest(outcomes({"optimal": [1.0]}))
+    assert (c.verdict, c.evidence) == ("not checked", "needs optimal and another planner")
+    c = claim_optimal_fastest(outcomes({"los": [1.0], "dijkstra": [1.0]}))
+    assert c.verdict == "not checked"
+
+
+def test_los_evidence() -> None:
+    t = {"los": [0.5, 1.5], "dijkstra": [2.0, 2.0], "exhaustive": [0.1, 0.1]}
+    c = claim_los_faster_than_others(outcomes(t))
+    assert c.evidence == "los 1.000 h, dijkstra 2.000 h (mean over the 2 requests all delivered)"
+    t["dijkstra"] = [1.0, 1.0]  # level is not faster
+    assert claim_los_faster_than_others(outcomes(t)).verdict == "contradicted"
+
+
+def test_flagships_identical_evidence() -> None:
+    t = {k: [1.0, NAN, 2.0] for k in FLAG}
+    c = claim_flagships_identical(outcomes(t))
+    assert (c.verdict, c.evidence) == ("confirmed",
+                                       "same routes and delivery times on all 3 requests")
+    t["bellman_ford"] = [1.0, 2.0, 2.5]  # differs on two requests
+    t["floyd_warshall"] = [1.0, NAN, 2.5]  # and on the third too: counted once per request
+    c = claim_flagships_identical(outcomes(t))
+    assert (c.verdict, c.evidence) == ("contradicted", "routes or times differ on 2 of 3 requests")
+    t = {"dijkstra": [NAN], "bellman_ford": [1.0]}
+    assert claim_flagships_identical(outcomes(t)).evidence == (
+        "routes or times differ on 1 of 1 requests")
+
+
+def test_energy_bf_evidence_per_bin() -> None:
+    nodes = [0] * 10 + [2] * 10 + [-1] * 3
+    dij = [1.0] * 23
+    ebf = [0.5] * 10 + [1.5] * 10 + [0.1] * 3  # requests without a path (-1) do not count
+    c = claim_energy_bf_low_counts(outcomes({"energy_bellman_ford": ebf, "dijkstra": dij},
+                                            nodes=nodes))
+    assert c.verdict == "confirmed"
+    assert c.evidence == ("energy-BF vs Dijkstra per bin (10+ common requests count): 0 nodes: "
+                          "0.500 vs 1.000 h (n=10); 2 nodes: 1.500 vs 1.000 h (n=10)")
+    few = [0] * 10 + [2] * 9 + [3] * 4
+    c = claim_energy_bf_low_counts(outcomes({"energy_bellman_ford": ebf, "dijkstra": dij},
+                                            nodes=few))
+    assert c.verdict == "not checked"
+    assert c.evidence == (
+        "fewer than two bins with 10 requests: 0 nodes: 0.500 vs 1.000 h (n=10); 2 nodes: "
+        "1.500 vs 1.000 h (n=9, too few); 3 nodes: 0.450 vs 1.000 h (n=4, too few)")
+
+
+def test_node_bins() -> None:
+    o = outcomes({"a": [1.0, 2.0, NAN, 4.0, 5.0], "b": [2.0, 2.0, 1.0, NAN, 1.0]},
+                 energy={"a": [10.0, 20.0, 30.0, 40.0, 50.0], "b": [1.0, 2.0, 3.0, 4.0, 5.0]},
+                 nodes=[1, 1, 0, 3, -1])
+    assert node_bins(o, "a", "b") == [(1, 1.5, 2.0, 2)]
+    assert node_bins(o, "a", "b", energy=True) == [(1, 15.0, 1.5, 2)]
+    o2 = outcomes({"a": [1.0, 2.0, 3.0], "b": [1.0, 1.0, 1.0]}, nodes=[2, 0, 2])
+    assert node_bins(o2, "a", "b") == [(0, 2.0, 1.0, 1), (2, 2.0, 1.0, 2)]
+
+
+def test_energy_pair_evidence() -> None:
+    t = {"dijkstra": [1.0, 1.0, NAN], "los": [1.0, 1.0, 1.0]}
+    e = {"dijkstra": [60.0, 60.0, 1.0], "los": [62.0, 62.0, 99.0]}
+    c = claim_flagships_below_los(outcomes(t, e))
+    assert c.topic == "energy"
+    assert c.verdict == "confirmed"
+    # (60 - 62) / 62 = -3.2 %
+    assert c.evidence == ("dijkstra 60.0 % vs los 62.0 % of a battery (dijkstra -3.2 % relative "
+                          "to los; mean over the 2 requests both delivered)")
+    e = {"dijkstra": [62.0, 62.0, 1.0], "los": [62.0, 62.0, 1.0]}
+    assert claim_flagships_below_los(outcomes(t, e)).verdict == "contradicted"  # level
+    e = {"dijkstra": [1.0, 1.0, 1.0], "los": [0.0, 0.0, 0.0]}
+    c = claim_flagships_below_los(outcomes(t, e))
+    assert c.evidence.startswith("dijkstra 1.0 % vs los 0.0 % of a battery (dijkstra +nan % ")
+    t = {"energy_bellman_ford": [1.0], "dijkstra": [1.0]}
+    c = claim_energy_bf_below_flagships(outcomes(t, {"energy_bellman_ford": [50.0],
+                                                     "dijkstra": [40.0]}))
+    assert c.verdict == "contradicted"
+    assert c.evidence == ("energy_bellman_ford 50.0 % vs dijkstra 40.0 % of a battery "
+                          "(energy_bellman_ford +25.0 % relative to dijkstra; mean over the 1 "
+                          "requests both delivered)")
+
+
+def test_exhaustive_lowest_energy_evidence() -> None:
+    t = {"exhaustive": [1.0, 1.0], "los": [1.0, 1.0]}
+    c = claim_exhaustive_lowest_energy(outcomes(t, {"exhaustive": [40.0, 50.0],
+                                                    "los": [60.0, 60.0]}))
+    assert c.topic == "energy"
+    assert c.evidence == ("exhaustive 45.000 %, los 60.000 % of a battery (mean over the 2 "
+                          "requests all delivered)")
+
+
+def test_wind_bins_include_their_lower_edge_and_the_last_its_upper() -> None:
+    alpha = np.array([0.0, 45.0, 90.0, 135.0, 180.0, 44.9, -45.0])
+    per_km = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0])
+    got = wind_group_means(WindSample(alpha, per_km))
+    # 0 and 44.9 -> bin 1; 45 and -45 (absolute) -> bin 2; 90 -> 3; 135 and 180 -> 4
+    assert got == [(3.5, 2), (4.5, 2), (3.0, 1), (4.5, 2)]
+    empty = wind_group_means(WindSample(np.zeros(0), np.zeros(0)))
+    assert [n for _, n in empty] == [0, 0, 0, 0]
+    assert all(math.isnan(m) for m, _ in empty)
+
+
+def test_wind_claim_evidence() -> None:
+    alpha = np.array([10.0, 60.0, 100.0, 170.0])
+    c = claim_wind(WindSample(alpha, np.array([1.0, 2.5, 2.0, 1.5])))
+    assert (c.key, c.topic, c.verdict) == ("wind.crosswind_costliest", "wind", "confirmed")
+    assert c.evidence == (
+        "energy per flown km over all delivered plans, by the mean absolute relative wind of "
+        "their legs (0 tailwind, 180 headwind): 0-45 deg: 1.00 %/km (n=1); 45-90 deg: 2.50 "
+        "%/km (n=1); 90-135 deg: 2.00 %/km (n=1); 135-180 deg: 1.50 %/km (n=1)")
+    c = claim_wind(WindSample(alpha[:3], np.ones(3)), key="wind.crosswind_costliest_cmu")
+    assert c.key == "wind.crosswind_costliest_cmu"
+    assert c.text == paraphrase("wind.crosswind_costliest_cmu").text
+    assert c.evidence == ("a wind bin has no plan: 0-45 deg: 1.00 %/km (n=1); 45-90 deg: 1.00 "
+                          "%/km (n=1); 90-135 deg: 1.00 %/km (n=1); 135-180 deg: nan %/km (n=0)")
+
+
+def test_wind_extremes_edges() -> None:
+    assert not wind_extremes([1.0, 2.0, 3.0])  # three bins
+    assert not wind_extremes([1.0, 2.0, 3.0, 0.5, 9.0])
+    assert not wind_extremes([2.0, 1.0, 3.0, 2.5])  # least at a quartering wind
+    assert not wind_extremes([3.0, 2.0, 2.5, 1.0])  # most with the wind
+    assert wind_extremes([1.0, 2.0, 3.0, 1.5])  # most at the quartering headwind
+    assert not wind_extremes([1.0, 2.0, 3.0, math.inf])
+
+
+def test_verdict_rule_edges() -> None:
+    assert not fastest_of({"a": 1.0}, "a")  # nobody to beat
+    assert not fastest_of({"a": 2.0, "b": 1.0, "c": 3.0}, "a")
+    assert fastest_of({"a": 1.0, "b": 1.0, "c": 3.0}, "a")
+    assert not below_each({"a": 1.0, "b": 2.0, "c": 1.0}, "a")
+    assert not low_counts_only([(1, 1.0, 2.0)])  # one bin: no split
+    assert not low_counts_only([])
+    assert low_counts_only([(2, 3.0, 2.0), (1, 1.0, 2.0)])  # sorted by node count first
+    # a relative difference of 1e-10 is level; 1e-8 is not
+    assert not low_counts_only([(1, 1.0, 1.0 + 1e-10), (2, 3.0, 2.0)])
+    assert low_counts_only([(1, 1.0, 1.0 + 1e-8), (2, 3.0, 2.0)])
+    assert low_counts_only([(0, 0.0, 0.0), (1, 1.0, 2.0), (2, 3.0, 2.0)])  # zeros are level
+
+
+def test_optimal_fastest_evidence_and_tolerance() -> None:
+    t = {"optimal": [1.0, 2.0], "los": [1.0, 2.0 - 1e-10], "dijkstra": [NAN, NAN]}
+    c = claim_optimal_fastest(outcomes(t))
+    assert c.verdict == "confirmed"  # slower by 1e-10 h: within the tolerance
+    assert c.evidence == (
+        "los 1.500 vs optimal 1.500 h (n=2; optimal faster on 0, level on 2, slower on 0); "
+        "dijkstra: no common request")
+    t["los"] = [1.0, 1.9]
+    c = claim_optimal_fastest(outcomes(t))
+    assert c.verdict == "contradicted"
+    assert c.evidence.startswith(
+        "los 1.450 vs optimal 1.500 h (n=2; optimal faster on 0, level on 1, slower on 1)")
+
+
+def test_outcomes_means_and_planners() -> None:
+    o = outcomes({"b": [1.0, 3.0, NAN], "a": [2.0, 4.0, 6.0]},
+                 energy={"b": [10.0, 30.0, NAN], "a": [20.0, 40.0, 60.0]})
+    assert o.planners == ["b", "a"]
+    assert o.means(["a", "b"]) == ({"a": 3.0, "b": 2.0}, 2)
+    assert o.means(["a", "b"], energy=True) == ({"a": 30.0, "b": 20.0}, 2)
+    assert o.means(["a"]) == ({"a": 4.0}, 3)
+    none = outcomes({"a": [NAN], "b": [1.0]})
+    means, n = none.means(["a", "b"])
+    assert n == 0
+    assert math.isnan(means["a"])
+    assert math.isnan(means["b"])
+
+
+def test_outcomes_carry_distance_transit_compute_and_reasons() -> None:
+    stop = Stop("B", 100.0, 600.0, 1200.0, 1900.0, 0, 0.5, 1.0)
+    legs = (Flight("A", "B", 0.0, 100.0, 1500.0, 10.0, 1.0, 0.5, 0.0), stop,
+            Flight("B", "C", 1900.0, 2000.0, 500.0, 10.0, 1.0, 0.5, 0.0))
+    ok = Plan(Request("q1", "A", "C", 0.0, 0.0), "x", "delivered", "", legs, ("A", "B", "C"),
+              2000.0, 20.0, compute_ms=3.5)
+    bad = Plan(Request("q2", "A", "C", 0.0, 0.0), "x", "unsuccessful", "stranded: at B",
+               compute_ms=7.0)
+    o = outcomes_from_plans({"x": [ok, bad]}, {"q1": 1, "q2": 1}, capacity_j=200.0)
+    assert o.flown_km["x"][0] == pytest.approx(2.0)
+    assert o.transit_h["x"][0] == pytest.approx(0.5)  # (600 s wait + 1200 s charge) / 3600
+    assert math.isnan(o.flown_km["x"][1])
+    assert math.isnan(o.transit_h["x"][1])
+    assert o.compute_ms["x"].tolist() == [3.5, 7.0]
+    assert o.reasons["x"] == ["", "stranded: at B"]
+    assert o.routes["x"] == [("A", "B", "C"), ()]
+    assert o.energy_pct["x"][0] == pytest.approx(10.0)
+    assert math.isnan(o.energy_pct["x"][1])
+    assert o.time_h["x"][0] == pytest.approx(2000.0 / 3600.0)
+    assert o.nodes.dtype == np.int64
+    empty = outcomes_from_plans({}, {}, 1.0)
+    assert empty.planners == []
+    assert empty.nodes.tolist() == []
+
+
+def test_wind_sample_skips_plans_that_do_not_fly() -> None:
+    leg = Flight("A", "B", 0.0, 100.0, 2000.0, 10.0, 1.0, 0.5, -60.0)
+    flies = Plan(Request("q1", "A", "B", 0.0, 0.0), "x", "delivered", "", (leg,), ("A", "B"),
+                 100.0, 50.0)
+    zero = Flight("A", "A", 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 30.0)
+    still = Plan(Request("q2", "A", "B", 0.0, 0.0), "x", "delivered", "", (zero,), ("A",),
+                 0.0, 0.0)
+    failed = Plan(Request("q3", "A", "B", 0.0, 0.0), "x", "unsuccessful", "no route: x",
+                  (leg,))
+    w = wind_sample({"x": [flies, still, failed]}, capacity_j=500.0)
+    assert w.abs_relative_wind_deg.tolist() == [60.0]
+    assert w.energy_pct_per_km.tolist() == pytest.approx([5.0])  # 10 % over 2 km
+    assert w.abs_relative_wind_deg.dtype == np.float64
+    empty = wind_sample({}, 1.0)
+    assert empty.abs_relative_wind_deg.dtype == np.float64
+    assert empty.energy_pct_per_km.shape == (0,)
+
+
+FLAG = ("dijkstra", "floyd_warshall", "bellman_ford")

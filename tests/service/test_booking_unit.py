@@ -1,0 +1,325 @@
+"""Bookings without HTTP (skyroute.service.booking): what a booking stores and what it refuses.
+
+Every test books on a fresh SQLite database over the small grid network of
+``support.write_grid_network`` (nine stations about 400 m apart, one pad each, and an island
+no segment reaches). At the grid's scale of 25 a trip across the grid needs charging stops,
+so a booking holds pads; a trip to a neighbour at scale 1 holds none. Only the module's
+public functions are called, so the tests hold whatever the inside of a booking looks like.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from sqlalchemy.orm import Session, sessionmaker
+
+from skyroute.errors import ValidationError
+from skyroute.model.request import Request
+from skyroute.service.booking import (
+    BookingNotFound,
+    BookingStarted,
+    Undeliverable,
+    book,
+    cancel,
+    check_booking_id,
+    check_release,
+    get_booking,
+    list_bookings,
+    plan_of,
+    query_reservations,
+)
+from skyroute.service.db import make_engine, write_session
+from skyroute.service.migrate import upgrade
+from skyroute.service.planning import Order, PlanningState
+from skyroute.service.settings import ServiceSettings
+from skyroute.service.tables import Booking, Operator, PadReservation
+
+from .support import GRID_SCALE
+
+HOUR = 3600.0
+
+# query_reservations reads its rows with Result.tuples(), which SQLAlchemy 2.1 deprecates.
+pytestmark = pytest.mark.filterwarnings("ignore:The Result.tuples:DeprecationWarning")
+
+
+@pytest.fixture
+def factory(tmp_path: Path) -> Iterator[sessionmaker[Session]]:
+    engine = make_engine(f"sqlite:///{tmp_path / 'book.db'}")
+    upgrade(engine)
+    sessions = sessionmaker(engine, expire_on_commit=False)
+    with write_session(sessions) as session:
+        session.add_all([Operator(id=1, name="one", created_s=0.0),
+                         Operator(id=2, name="two", created_s=0.0)])
+    yield sessions
+    engine.dispose()
+
+
+def _state(db: str, grid: Path, scale: float, **kw: object) -> PlanningState:
+    return PlanningState.from_settings(
+        ServiceSettings(db_url=db, network=str(grid), distance_scale=scale, **kw)  # type: ignore[arg-type]
+    )
+
+
+@pytest.fixture
+def near(grid_path: Path, tmp_path: Path) -> PlanningState:
+    """The grid at scale 1: every neighbour is a short direct flight."""
+    return _state(f"sqlite:///{tmp_path / 'book.db'}", grid_path, 1.0)
+
+
+@pytest.fixture
+def far(grid_path: Path, tmp_path: Path) -> PlanningState:
+    """The grid at its scale of 25: across it, a plan must stop to charge."""
+    return _state(f"sqlite:///{tmp_path / 'book.db'}", grid_path, GRID_SCALE)
+
+
+def _order(src: str = "S00", dst: str = "S01", release: float | None = None,
+           payload: float = 0.5, planner: str = "optimal") -> Order:
+    t = time.time() + HOUR if release is None else release
+    return Order(Request("ignored", src, dst, t, payload), planner, "full")
+
+
+def _count(factory: sessionmaker[Session], table: type) -> int:
+    with factory() as session:
+        return session.query(table).count()
+
+
+# ------------------------------------------------------------------ booking
+def test_a_booking_stores_the_order_and_its_plan(factory, near) -> None:
+    order = _order()
+    before = time.time()
+    r = book(factory, near, 1, order)
+    assert r.created
+    assert r.attempts == 1
+    assert set(r.timings_ms) == {"lock", "read", "plan", "write"}
+    assert all(v >= 0.0 for v in r.timings_ms.values())
+    b = r.booking
+    assert len(b.id) == 32
+    check_booking_id(b.id)
+    assert (b.operator_id, b.status, b.source, b.destination) == (1, "booked", "S00", "S01")
+    assert (b.payload_kg, b.release_s) == (0.5, order.request.release_s)
+    assert (b.planner, b.charging, b.idempotency_key, b.cancelled_s) == ("optimal", "full",
+                                                                         None, None)
+    assert before <= b.created_s <= time.time()
+    plan = plan_of(b)
+    assert plan["status"] == "delivered"
+    assert plan["request"] == b.id  # the plan is of the booking, not of the caller's id
+    assert plan["route"] == ["S00", "S01"]
+    # the database has it, as the caller sees it
+    with factory() as session:
+        stored = get_booking(session, 1, b.id)
+        assert (stored.source, stored.destination, stored.status) == ("S00", "S01", "booked")
+        assert stored.plan_json == b.plan_json
+
+
+def test_a_booking_holds_the_pads_of_its_charging_stops(factory, far) -> None:
+    r = book(factory, far, 1, _order("S00", "S22", payload=0.0))
+    plan = plan_of(r.booking)
+    stops = [leg for leg in plan["legs"] if leg["kind"] == "stop" and leg["charge_s"] > 0]
+    assert stops, "the trip across the grid at scale 25 must charge on the way"
+    held = sorted((x.station, x.pad, x.start_s, x.end_s) for x in r.booking.reservations)
+    assert held == sorted(
+        (s["station"], s["pad"], s["arrive_s"] + s["wait_s"], s["depart_s"]) for s in stops
+    )
+    with factory() as session:
+        rows = query_reservations(session)
+    assert sorted((row.station, row.pad, row.start_s, row.end_s) for row, _ in rows) == held
+    assert {op for _, op in rows} == {1}
+    assert all(row.booking_id == r.booking.id for row, _ in rows)
+
+
+def test_a_second_booking_plans_around_the_first(factory, far) -> None:
+    first = book(factory, far, 1, _order("S00", "S22", payload=0.0, release=time.time() + HOUR))
+    second = book(factory, far, 2, _order("S00", "S22", payload=0.0,
+                                          release=first.booking.release_s))
+    a = {(x.station, x.pad): (x.start_s, x.end_s) for x in first.booking.reservations}
+    for x in second.booking.reservations:
+        if (x.station, x.pad) in a:
+            s, e = a[(x.station, x.pad)]
+            assert x.end_s <= s or x.start_s >= e  # no pad is held twice at once
+
+
+def test_idempotent_replay_and_a_reused_key(factory, near) -> None:
+    order = _order()
+    first = book(factory, near, 1, order, idempotency_key="k-1")
+    again = book(factory, near, 1, order, idempotency_key="k-1")
+    assert first.created
+    assert not again.created
+    assert again.booking.id == first.booking.id
+    assert again.booking.idempotency_key == "k-1"
+    assert _count(factory, Booking) == 1
+    # another operator's key is its own
+    other = book(factory, near, 2, order, idempotency_key="k-1")
+    assert other.created
+    assert other.booking.id != first.booking.id
+    changed = Order(Request("x", "S00", "S10", order.request.release_s, 0.5), "optimal", "full")
+    with pytest.raises(ValidationError) as err:
+        book(factory, near, 1, changed, idempotency_key="k-1")
+    assert str(err.value) == (
+        f"Idempotency-Key: 'k-1' was used for booking {first.booking.id} with another body; "
+        "expected the same body or a new key"
+    )
+    for field_change in (
+        Order(Request("x", "S00", "S01", order.request.release_s, 0.0), "optimal", "full"),
+        Order(Request("x", "S00", "S01", order.request.release_s + 1.0, 0.5), "optimal", "full"),
+        Order(Request("x", "S10", "S01", order.request.release_s, 0.5), "optimal", "full"),
+        Order(order.request, "dijkstra", "full"),
+        Order(order.request, "optimal", "partial"),
+    ):
+        with pytest.raises(ValidationError, match="with another body"):
+            book(factory, near, 1, field_change, idempotency_key="k-1")
+    assert _count(factory, Booking) == 2
+
+
+def test_an_undeliverable_order_writes_nothing(factory, near) -> None:
+    with pytest.raises(Undeliverable) as err:
+        book(factory, near, 1, _order("S00", "ISLAND"))
+    assert str(err.value) == f"not deliverable: {err.value.plan.reason}"
+    assert not err.value.plan.delivered
+    assert _count(factory, Booking) == 0
+    assert _count(factory, PadReservation) == 0
+
+
+def test_a_bad_order_writes_nothing(factory, near) -> None:
+    with pytest.raises(ValidationError, match="planner: unknown name 'nope'"):
+        book(factory, near, 1, _order(planner="nope"))
+    with pytest.raises(ValidationError, match=r"^release_s: got "):
+        book(factory, near, 1, _order(release=time.time() - HOUR))
+    assert _count(factory, Booking) == 0
+
+
+def test_check_release_allows_the_tolerance_and_no_more() -> None:
+    check_release(1040.0, 1100.0, 60.0)  # exactly the tolerance in the past
+    check_release(5000.0, 1100.0, 0.0)  # the future
+    with pytest.raises(ValidationError) as err:
+        check_release(1000.0, 1100.0, 60.0)
+    assert str(err.value) == (
+        "release_s: got 1000.000 (1970-01-01T00:16:40+00:00), earlier than now 1100.000 "
+        "(1970-01-01T00:18:20+00:00) by 100 s; expected a release no more than 60 s in the past"
+    )
+    with pytest.raises(ValidationError):
+        check_release(1039.999, 1100.0, 60.0)
+
+
+# ------------------------------------------------------------------ reading
+def test_get_booking_is_the_callers_only(factory, near) -> None:
+    b = book(factory, near, 1, _order()).booking
+    with factory() as session:
+        assert get_booking(session, 1, b.id).id == b.id
+        with pytest.raises(BookingNotFound) as err:
+            get_booking(session, 2, b.id)
+        assert str(err.value) == f"booking: no booking {b.id!r} of yours"
+        missing = "0" * 32
+        with pytest.raises(BookingNotFound) as err:
+            get_booking(session, 1, missing)
+        assert str(err.value) == f"booking: no booking {missing!r} of yours"
+
+
+@pytest.mark.parametrize("bad", ["xyz", "A" * 32, "0" * 31, "0" * 33, "0" * 31 + "\x00",
+                                 "0" * 31 + "g"])
+def test_an_id_no_booking_can_have_is_refused(bad: str) -> None:
+    with pytest.raises(BookingNotFound) as err:
+        check_booking_id(bad)
+    assert str(err.value) == (
+        f"booking: no booking {bad!r} of yours (ids are 32 hexadecimal digits)"
+    )
+
+
+def test_a_long_bad_id_is_shown_cut_at_64_characters() -> None:
+    with pytest.raises(BookingNotFound) as err:
+        check_booking_id("z" * 65)
+    shown = "z" * 64 + "..."
+    assert str(err.value) == (
+        f"booking: no booking {shown!r} of yours (ids are 32 hexadecimal digits)"
+    )
+    with pytest.raises(BookingNotFound) as err:
+        check_booking_id("z" * 64)
+    assert str(err.value) == (
+        f"booking: no booking {'z' * 64!r} of yours (ids are 32 hexadecimal digits)"
+    )
+
+
+def test_list_bookings_oldest_first_by_status_and_limit(factory, near) -> None:
+    t = time.time() + HOUR
+    ids = [book(factory, near, 1, _order("S00", "S01", release=t + 100.0 * k)).booking.id
+           for k in range(3)]
+    book(factory, near, 2, _order("S00", "S01", release=t + 900.0))
+    cancel(factory, 1, ids[1])
+    with factory() as session:
+        assert [b.id for b in list_bookings(session, 1)] == ids
+        assert [b.id for b in list_bookings(session, 1, status="cancelled")] == [ids[1]]
+        assert [b.id for b in list_bookings(session, 1, status="booked")] == [ids[0], ids[2]]
+        assert [b.id for b in list_bookings(session, 1, limit=2)] == ids[:2]
+        assert len(list_bookings(session, 2)) == 1
+
+
+# ------------------------------------------------------------------ cancelling
+def test_cancel_frees_the_pads_and_is_idempotent(factory, far) -> None:
+    r = book(factory, far, 1, _order("S00", "S22", payload=0.0))
+    assert r.booking.reservations
+    now = time.time()
+    done = cancel(factory, 1, r.booking.id, now_s=now)
+    assert (done.status, done.cancelled_s) == ("cancelled", now)
+    assert all(x.cancelled for x in done.reservations)
+    with factory() as session:
+        assert query_reservations(session) == []
+        assert get_booking(session, 1, r.booking.id).status == "cancelled"
+    again = cancel(factory, 1, r.booking.id, now_s=now + 10.0)
+    assert (again.status, again.cancelled_s) == ("cancelled", now)  # unchanged
+    # the freed pads take the same trip again
+    book(factory, far, 2, _order("S00", "S22", payload=0.0, release=r.booking.release_s))
+
+
+def test_a_started_flight_cannot_be_cancelled(factory, near) -> None:
+    r = book(factory, near, 1, _order(release=time.time() + 30.0))
+    release = r.booking.release_s
+    with pytest.raises(BookingStarted) as err:
+        cancel(factory, 1, r.booking.id, now_s=release)  # released this very second
+    assert err.value.booking_id == r.booking.id
+    assert err.value.start_s == release
+    with pytest.raises(BookingStarted) as err:
+        cancel(factory, 1, r.booking.id, now_s=release + 125.0)
+    assert str(err.value).endswith(
+        f"(release_s {release:.0f}), 125 s ago; a started flight keeps its pads until it lands "
+        "and cannot be cancelled"
+    )
+    assert str(err.value).startswith(f"booking {r.booking.id}: its flight started at ")
+    with factory() as session:
+        assert get_booking(session, 1, r.booking.id).status == "booked"
+    assert cancel(factory, 1, r.booking.id, now_s=release - 0.5).status == "cancelled"
+
+
+def test_cancel_of_another_operators_booking_is_not_found(factory, near) -> None:
+    r = book(factory, near, 1, _order())
+    with pytest.raises(BookingNotFound):
+        cancel(factory, 2, r.booking.id)
+    with factory() as session:
+        assert get_booking(session, 1, r.booking.id).status == "booked"
+
+
+# ------------------------------------------------------------------ reservations
+def test_query_reservations_by_station_and_window(factory) -> None:
+    with write_session(factory) as session:
+        session.add_all([
+            PadReservation(station="S00", pad=0, start_s=100.0, end_s=200.0, cancelled=False),
+            PadReservation(station="S00", pad=1, start_s=150.0, end_s=250.0, cancelled=False),
+            PadReservation(station="S11", pad=0, start_s=300.0, end_s=400.0, cancelled=False),
+            PadReservation(station="S11", pad=0, start_s=50.0, end_s=60.0, cancelled=True),
+        ])
+
+    def spans(**kw: object) -> list[tuple[str, int, float]]:
+        with factory() as session:
+            return [(r.station, r.pad, r.start_s) for r, op in query_reservations(session, **kw)]
+
+    assert spans() == [("S00", 0, 100.0), ("S00", 1, 150.0), ("S11", 0, 300.0)]
+    assert spans(station="S11") == [("S11", 0, 300.0)]
+    # [from, to) overlaps a reservation [start, end) when end > from and start < to
+    assert spans(from_s=200.0) == [("S00", 1, 150.0), ("S11", 0, 300.0)]
+    assert spans(from_s=199.0, to_s=300.0) == [("S00", 0, 100.0), ("S00", 1, 150.0)]
+    assert spans(to_s=100.0) == []
+    assert spans(to_s=100.5) == [("S00", 0, 100.0)]
+    assert spans(limit=1) == [("S00", 0, 100.0)]
+    with factory() as session:
+        assert {op for _, op in query_reservations(session)} == {None}  # no booking owns them
