@@ -484,3 +484,35 @@ def test_wind_sample_skips_plans_that_do_not_fly() -> None:
 
 
 FLAG = ("dijkstra", "floyd_warshall", "bellman_ford")
+
+
+def test_level_bins_are_level_relative_to_their_size() -> None:
+    # 1e-7 apart at 1000 h is level (1e-10 relative); 1e-10 apart at 0.001 h is not (1e-7)
+    assert not low_counts_only([(1, 1000.0, 1000.0 + 1e-7), (2, 3000.0, 2000.0)])
+    assert low_counts_only([(1, 0.001, 0.001 + 1e-10), (2, 3.0, 2.0)])
+
+
+def test_every_claim_names_its_key_topic_and_text() -> None:
+    t = {k: [1.0, 2.0] for k in (*SEED, "optimal")}
+    o = outcomes(t, nodes=[1, 2])
+    wind = WindSample(np.array([10.0, 60.0, 100.0, 170.0]), np.ones(4))
+    got = [(c.key, c.topic) for c in seed_claims(o, wind)]
+    assert got == [
+        ("time.exhaustive_fastest", "delivery time"),
+        ("time.los_faster", "delivery time"),
+        ("time.flagships_identical", "delivery time"),
+        ("time.energy_bf_low_counts", "delivery time"),
+        ("energy.flagships_below_los", "energy"),
+        ("energy.energy_bf_below_flagships", "energy"),
+        ("energy.exhaustive_lowest", "energy"),
+        ("wind.crosswind_costliest", "wind"),
+        ("beyond.optimal_fastest", "beyond the seed"),
+    ]
+    for c in seed_claims(o, wind):
+        assert c.text == paraphrase(c.key).text
+    # and so do the claims that could not be checked
+    for c in seed_claims(outcomes({"x": [1.0]}), WindSample(np.zeros(0), np.zeros(0))):
+        assert c.verdict == "not checked"
+        assert c.text == paraphrase(c.key).text
+        assert c.topic in ("delivery time", "energy", "wind", "beyond the seed")
+        assert c.evidence
