@@ -516,3 +516,75 @@ def test_every_claim_names_its_key_topic_and_text() -> None:
         assert c.text == paraphrase(c.key).text
         assert c.topic in ("delivery time", "energy", "wind", "beyond the seed")
         assert c.evidence
+
+
+def test_unchecked_claims_keep_their_key_topic_and_text() -> None:
+    apart = outcomes({"exhaustive": [1.0, NAN], "los": [NAN, 1.0], "dijkstra": [NAN, 1.0],
+                      "energy_bellman_ford": [1.0, NAN]})
+    for claim, key, topic in (
+        (claim_exhaustive_fastest, "time.exhaustive_fastest", "delivery time"),
+        (claim_los_faster_than_others, "time.los_faster", "delivery time"),
+        (claim_exhaustive_lowest_energy, "energy.exhaustive_lowest", "energy"),
+    ):
+        c = claim(apart)
+        assert c.verdict == "not checked"
+        assert (c.key, c.topic, c.text) == (key, topic, paraphrase(key).text)
+        assert c.evidence.startswith("no request delivered by ")
+    c = claim_flagships_below_los(outcomes({"dijkstra": [1.0, NAN], "los": [NAN, 1.0]}))
+    assert c.verdict == "not checked"
+    assert (c.key, c.topic, c.text) == ("energy.flagships_below_los", "energy",
+                                        paraphrase("energy.flagships_below_los").text)
+
+
+def test_checked_energy_bf_claim_keeps_its_key_topic_and_text() -> None:
+    nodes = [0] * 10 + [2] * 10
+    c = claim_energy_bf_low_counts(outcomes(
+        {"energy_bellman_ford": [0.5] * 10 + [1.5] * 10, "dijkstra": [1.0] * 20}, nodes=nodes))
+    assert c.verdict == "confirmed"
+    assert (c.key, c.topic, c.text) == ("time.energy_bf_low_counts", "delivery time",
+                                        paraphrase("time.energy_bf_low_counts").text)
+
+
+def test_several_ties_are_all_named() -> None:
+    t = {"los": [1.0], "dijkstra": [0.5], "floyd_warshall": [0.5], "exhaustive": [0.5]}
+    c = claim_exhaustive_fastest(outcomes(t))
+    assert c.evidence.endswith("; tied with dijkstra, floyd_warshall")
+
+
+def test_outcomes_keep_no_route_or_reason_where_they_do_not_apply() -> None:
+    # an unsuccessful plan that carries a partial route, a delivered one that carries a note
+    req = Request("q1", "A", "B", 0.0, 0.0)
+    failed = Plan(req, "x", "unsuccessful", "stranded: at C", route=("A", "C"))
+    noted = Plan(req, "y", "delivered", "note", route=("A", "B"), delivery_time_s=10.0,
+                 energy_j=1.0)
+    o = outcomes_from_plans({"x": [failed], "y": [noted]}, {"q1": 0}, 1.0)
+    assert o.routes["x"] == [()]
+    assert o.reasons["y"] == [""]
+    assert o.reasons["x"] == ["stranded: at C"]
+    assert outcomes_from_plans({}, {}, 1.0).nodes.dtype == np.int64
+
+
+def test_a_plan_that_flies_less_than_a_metre_still_counts_for_the_wind() -> None:
+    leg = Flight("A", "B", 0.0, 1.0, 0.5, 10.0, 1.0, 0.5, 90.0)
+    p = Plan(Request("q", "A", "B", 0.0, 0.0), "x", "delivered", "", (leg,), ("A", "B"), 1.0,
+             5.0)
+    w = wind_sample({"x": [p]}, capacity_j=100.0)
+    assert w.abs_relative_wind_deg.tolist() == [90.0]
+    assert w.energy_pct_per_km.tolist() == pytest.approx([10_000.0])  # 5 % over 0.5 m
+
+
+def test_optimal_against_each_goes_on_past_a_planner_without_common_requests() -> None:
+    t = {"optimal": [1.0, 2.0], "dijkstra": [NAN, NAN], "los": [0.5, 1.0]}
+    c = claim_optimal_fastest(outcomes(t))
+    assert c.verdict == "contradicted"  # slower than los, which comes after dijkstra
+    assert c.evidence.startswith("dijkstra: no common request; los 0.750 vs optimal 1.500 h")
+    # one planner beaten is enough to contradict, whatever the last one shows
+    t = {"optimal": [1.0, 2.0], "los": [0.5, 1.0], "dijkstra": [3.0, 3.0]}
+    assert claim_optimal_fastest(outcomes(t)).verdict == "contradicted"
+
+
+def test_optimal_counts_at_the_tolerance_are_level() -> None:
+    # d = optimal - other = -1e-9 and +1e-9 h exactly: both within the tolerance
+    t = {"optimal": [0.0, 1e-9], "los": [1e-9, 0.0]}
+    c = claim_optimal_fastest(outcomes(t))
+    assert "(n=2; optimal faster on 0, level on 2, slower on 0)" in c.evidence
