@@ -393,3 +393,200 @@ def test_sensitivity_section() -> None:
     assert "| `time.los_faster` | yes |" in table
     assert "| `energy.flagships_below_los` | - |" in table
     assert lines[-1] == ""
+
+
+# ------------------------------------------------------------------ the report's fixed text
+from conftest import points_network  # noqa: E402
+
+from skyroute.simulation.conflicts import conflicts_section  # noqa: E402
+from skyroute.simulation.deconfliction import (  # noqa: E402
+    deconfliction_rows,
+    deconfliction_section,
+)
+
+
+def _between(lines: list[str], first: str, last: str) -> list[str]:
+    a = lines.index(first)
+    return lines[a:lines.index(last, a) + 1]
+
+
+def test_the_summary_note_and_the_blank_lines_between_sections() -> None:
+    result = _result()
+    summaries = [summarise(n, p, CAP) for n, p in result.plans.items()]
+    lines = render_markdown(result, summaries, None).splitlines()
+    assert lines[:3] == ["# skyroute experiment report", "",
+                         "## The seed's claims in one regime (x1)"]
+    i = lines.index("## Settings")
+    assert lines[i - 1:i + 2] == ["", "## Settings", ""]
+    j = lines.index("## Summary")
+    assert lines[j - 1:j + 2] == ["", "## Summary", ""]
+    assert lines[j + 2] == "| " + " | ".join(TABLE_HEADER) + " |"
+    note = lines.index("Times, energies and stops are over each planner's delivered requests, "
+                       "compute times over all its requests; the claims below compare planners "
+                       "on the requests both delivered. Each planner runs on its own copy of "
+                       "the pad calendars, so its earlier choices shape the waits its later "
+                       "requests meet.")
+    assert lines[note - 1] == ""
+    assert lines[note + 1:note + 3] == ["", "## Regime"]
+
+
+def test_the_figures_block() -> None:
+    lines = render_markdown(_result(), [], None).splitlines()
+    block = _between(lines, "## Figures", "![(e)](fig_e_summary_table.png)")
+    assert block == [
+        "## Figures", "",
+        "![(a)](fig_a_delivery_time_vs_nodes.png)", "",
+        "![(b)](fig_b_energy_vs_relative_wind.png)", "",
+        "Figure (c): no request has two delivered routes of the same length and stops that "
+        "differ enough in wind (`skyroute.simulation.pairs`), so none is drawn.", "",
+        "![(c)](fig_c_alternative_paths.png)", "",
+        "![(d)](fig_d_energy_vs_nodes.png)", "",
+        "![(e)](fig_e_summary_table.png)",
+    ]
+    k = lines.index("![(e)](fig_e_summary_table.png)")
+    assert lines[k + 1] == ""
+    # before the figures: the reasons, then a blank line (and the sensitivity section, empty)
+    f = lines.index("## Figures")
+    assert lines[f - 1] == ""
+    assert lines[f - 2].startswith("Unsuccessful requests by planner and reason: ")
+    pair = (_plans()["los"][0], _plans()["dijkstra"][0])
+    lines = render_markdown(_result(), [], pair).splitlines()
+    c = lines.index("![(c)](fig_c_alternative_paths.png)")
+    assert lines[c - 3:c] == ["", "Figure (c) shows request r0: los flies L0 L1 L2 and dijkstra "
+                              "flies L0 L1 L2 (the pair of `wind.pair`).", ""]
+
+
+def test_the_conflicts_and_deconfliction_sections_close_the_report() -> None:
+    result = _result(deconflict=True, conflict_headway_s=45.0)
+    text = render_markdown(result, [], None)
+    section = conflicts_section(result.plans, 45.0, result.network, True)
+    assert text.endswith("\n" + section)
+    assert "## Deconfliction" not in text
+    free = dataclasses.replace(result, undeconflicted=_plans())
+    text = render_markdown(free, [], None)
+    rows = deconfliction_rows(free.network, free.plans, _plans(), 45.0)
+    tail = "\n" + section + "\n\n" + deconfliction_section(rows, 45.0)
+    assert text.endswith(tail)
+    assert text.startswith("# skyroute experiment report\n")
+
+
+def test_reasons_are_counted_and_unproven_planners_listed() -> None:
+    result = _result()
+    r = REQS
+    los = [*result.plans["los"][:3], _fail(r[3], "los", "no route: again", 1.0)]
+    plans = {**result.plans, "los": los}
+    plans["optimal"] = [dataclasses.replace(p, planner="optimal", proven_optimal=False)
+                        for p in result.plans["dijkstra"]]
+    plans["exact"] = [dataclasses.replace(p, planner="exact", proven_optimal=k > 0)
+                      for k, p in enumerate(result.plans["dijkstra"])]
+    text = render_markdown(dataclasses.replace(result, plans=plans), [], None)
+    assert text.startswith("# skyroute experiment report\n")
+    assert ("Unsuccessful requests by planner and reason: dijkstra: budget 1; dijkstra: "
+            "stranded 1; exact: budget 1; exact: stranded 1; los: no route 2; optimal: budget 1; "
+            "optimal: stranded 1.") in text
+    assert "the search budget): optimal 4 of 4; exact 1 of 4." in text
+
+
+def test_settings_of_a_network_without_segments_and_of_a_far_one() -> None:
+    lonely = points_network([(0.0, 0.0), (5000.0, 0.0)], 100.0)
+    text = render_markdown(dataclasses.replace(_result(), network=lonely, plans={},
+                                               requests=[]), [], None)
+    assert ("- network: hand (2 stations, 0 no-fly zones, 0 segments), distance scale 1 "
+            "(farthest station pair 5.0 km, longest segment nan km flown)") in text
+    # stations east of each other: the farthest pair is 2 km apart, x100 200 km
+    east = points_network([(0.0, 0.0), (1000.0, 0.0), (2000.0, 0.0)], 1100.0).scaled(100.0)
+    text = render_markdown(dataclasses.replace(_result(background_utilisation=0.9),
+                                               network=east, plans={}, requests=[]),
+                           [], None)
+    assert "(farthest station pair 200.0 km, longest segment 100.0 km flown)" in text
+    assert "- background pad utilisation: 90 %" in text
+
+
+def test_shares_above_the_battery_and_within_30_km_at_their_edges() -> None:
+    base = _result(distance_scale=10.0)
+    r0, r1 = REQS[:2]
+    edge = [_ok(r0, "los", [_fly("L0", "L1", 0.0, 100.0, 15_000.0),
+                            _fly("L1", "L2", 100.0, 200.0, 15_000.0)], 190.0, 1.0),
+            _ok(r1, "los", [_fly("L0", "L1", 100.0, 160.0, 30_000.5)], 190.5, 1.0),
+            *base.plans["los"][2:]]
+    run = dataclasses.replace(base, config=dataclasses.replace(base.config, distance_scale=20.0),
+                              plans={"los": edge})
+    intro = verdict_lines(dataclasses.replace(base, recharging=run))[2]
+    # r0: 1.9 batteries exactly (not above) and 30 km exactly (within); r1: above, beyond
+    assert ("x20: 50.0 % of delivered plans above 1.9 batteries, 50.0 % within 30 km "
+            "flown.") in intro
+    nothing = dataclasses.replace(run, plans={"los": [_fail(r, "los", "no route: x", 1.0)
+                                                      for r in REQS]})
+    intro = verdict_lines(dataclasses.replace(base, recharging=nothing))[2]
+    assert ("x20: nan % of delivered plans above 1.9 batteries, nan % within 30 km "
+            "flown.") in intro
+
+
+def test_verdict_intro_in_full() -> None:
+    base = _result(distance_scale=10.0)
+    lines = verdict_lines(dataclasses.replace(base, recharging=_heavy(base, 50.0)))
+    assert lines[1] == ""
+    assert lines[2] == (
+        "x10 is the one-battery regime (station distances span the seed's 0-30 km bands; one "
+        "battery covers almost every trip); x50 is the recharging regime, the smallest whole "
+        "scale at which more than 10 % of station pairs need more than 1.9 batteries on their "
+        "shortest path, some pair lies beyond 30 km, and most still within it (the seed's "
+        "Figure 3(c) paths use 190 % and 273.5 % of a battery, and it kept only the first two "
+        "15 km groups; `skyroute.simulation.regime.recharging_scale`). x10: 0.0 % of delivered "
+        "plans above 1.9 batteries, 100.0 % within 30 km flown; x50: 25.0 % of delivered plans "
+        "above 1.9 batteries, 75.0 % within 30 km flown. Each claim is paraphrased, not quoted; "
+        "its evidence is further down.")
+    assert lines[3] == ""
+    assert lines[-1] == ""
+    one = verdict_lines(base)
+    assert one[1] == ""
+
+
+def test_claims_intro_and_both_los_variants() -> None:
+    result = _variant(_result(distance_scale=10.0))
+    r0, r1, r2, r3 = REQS
+    aware = [_ok(r0, "los_recharge_aware", [_fly("L0", "L2", 0.0, 180.0)], 9.0, 1.0),
+             _ok(r1, "los_recharge_aware", [_fly("L0", "L1", 100.0, 172.0)], 9.0, 1.0),
+             _fail(r2, "los_recharge_aware", "no route: x", 1.0),
+             _fail(r3, "los_recharge_aware", "no route: x", 1.0)]
+    result = dataclasses.replace(result, plans={**result.plans, "los_recharge_aware": aware})
+    lines = claim_lines(result)
+    assert lines[:4] == [
+        "## The seed's claims, as measured here", "",
+        "Each claim is checked on the requests every planner it names delivered; the verdicts "
+        "are in the first table.", "",
+    ]
+    (variants,) = [line for line in lines if line.startswith("LOS variants")]
+    # los_recharge_aware against los on r0 and r1: (180 + 72) / 2 s against (200 + 60) / 2 s
+    assert variants.endswith(
+        "needs): los_literal 0.100 h vs los 0.056 h on the 1 requests both delivered, "
+        "unsuccessful 3 vs 2; los_recharge_aware 0.035 h vs los 0.036 h on the 2 requests both "
+        "delivered, unsuccessful 2 vs 2.")
+
+
+def test_sensitivity_intro_in_full() -> None:
+    outcome = ScaleOutcome(scale=20.0, requests=40, common=30, time_h={"los": 1.5},
+                           energy_pct={"los": 50.0}, delivered={"los": 35},
+                           flown_through={"los": 0.5}, verdicts={})
+    lines = sensitivity_lines(dataclasses.replace(_result(), sensitivity=[outcome]))
+    assert lines[1] == ""
+    assert lines[2] == (
+        "The same settings at other distance scales, 40 requests each (drawn with the same "
+        "seed; fewer than the main run to keep the job short). Mean delivery time [h] / energy "
+        "[% of a battery] on the requests every planner delivered at that scale, then each core "
+        "claim's verdict (yes: confirmed, no: contradicted, -: not checked; the claims are "
+        "paraphrased in the first table).")
+    assert lines[3] == ""
+    assert lines[5] == ""
+    assert len(lines) == 6
+
+
+def test_recharging_section_blank_lines() -> None:
+    base = _result(distance_scale=10.0)
+    lines = recharging_lines(dataclasses.replace(base, recharging=_heavy(base, 50.0)))
+    table = next(i for i, line in enumerate(lines) if line.startswith("| planner | success %"))
+    assert lines[table - 1] == ""
+    assert lines[table - 2].startswith("- simulation wall time: ")
+    regime = lines.index("### Regime at x50")
+    assert lines[regime - 1] == ""
+    assert lines[regime - 2].splitlines()[-1].startswith("| dijkstra | ")  # the table
