@@ -590,3 +590,54 @@ def test_recharging_section_blank_lines() -> None:
     regime = lines.index("### Regime at x50")
     assert lines[regime - 1] == ""
     assert lines[regime - 2].splitlines()[-1].startswith("| dijkstra | ")  # the table
+
+
+def test_regime_section_in_full_when_los_strands_itself() -> None:
+    result = _result()
+    _, r1, r2, r3 = REQS
+    los = [_fail(r, "los", "stranded: at L1", 1.0) for r in REQS]
+    dij = [*result.plans["dijkstra"][:1],
+           _ok(r1, "dijkstra", [_fly("L0", "L1", 100.0, 160.0)], 5.0, 1.0),
+           _fail(r2, "dijkstra", "budget: out of labels", 1.0),
+           _fail(r3, "dijkstra", "stranded: at L1", 1.0)]
+    lines = regime_lines(dataclasses.replace(result, plans={"los": los, "dijkstra": dij}))
+    assert lines == [
+        "## Regime", "",
+        "Nodes flown through without stopping (the mechanism the seed credits for LOS), per "
+        "delivered plan:", "",
+        "| planner | delivered | flown-through nodes | per plan | plans with any |",
+        "|---|---|---|---|---|",
+        "| los | 0 | 0 | nan | nan % |",
+        "| dijkstra | 2 | 0 | 0.00 | 0.0 % |",
+        "",
+        "Segments one full battery flies from take-off to landing (above the reserve), per "
+        "payload: 0 kg 100.0 %, 0.25 kg 100.0 %, 0.5 kg 100.0 %.",
+        "",
+        "Requests no planner delivered: 2 of 4 (budget (dijkstra): 1; stranded (dijkstra): 1).",
+        "",
+        "LOS (Algorithm 1, no revisits) strands itself on 2 of 4 requests (50.0 %) that another "
+        "planner delivered; 4 unsuccessful in all.",
+        "",
+        "Where the delivery time goes (mean hours over the 0 requests every planner delivered):",
+        "",
+        "| planner | flight h | charge h | wait h | total h |",
+        "|---|---|---|---|---|",
+        "| los | nan | nan | nan | nan |",
+        "| dijkstra | nan | nan | nan | nan |",
+        "",
+    ]
+
+
+def test_blank_lines_around_the_failure_notes_and_the_variants() -> None:
+    result = _result()
+    plans = {**result.plans, "optimal": [dataclasses.replace(p, planner="optimal",
+                                                             proven_optimal=False)
+                                         for p in result.plans["dijkstra"]]}
+    lines = render_markdown(dataclasses.replace(result, plans=plans), [], None).splitlines()
+    unproven = next(i for i, s in enumerate(lines) if s.startswith("Plans not proven optimal"))
+    reasons = next(i for i, s in enumerate(lines) if s.startswith("Unsuccessful requests by"))
+    assert lines[unproven - 1] == ""
+    assert lines[reasons - 1] == ""
+    claims_part = claim_lines(_variant(_result(distance_scale=10.0)))
+    v = next(i for i, s in enumerate(claims_part) if s.startswith("LOS variants"))
+    assert claims_part[v + 1:] == ["", ""]
