@@ -141,3 +141,27 @@ def test_horizon_covers_the_releases_from_midnight_of_the_first_day() -> None:
     assert horizon_s(reqs, slack_s=10.0) == (86_400.0, 200_010.0)
     assert horizon_s([]) == (0.0, DAY_S)
     assert horizon_s([], slack_s=5.0) == (0.0, 5.0)
+
+
+def test_releases_fill_the_whole_working_day_and_no_more(m100) -> None:
+    # 100 000 requests a day within 08:00-09:00, about 28 a second: the first day's releases
+    # run from the first second after 08:00 to the last second before 09:00, never later
+    net = _net([1, 1, 1])
+    reqs = generate_requests(net, m100, 150_000, 4, requests_per_day=1e5,
+                             working_hours=(8.0, 9.0))
+    release = np.array([r.release_s for r in reqs])
+    day = np.floor(release / DAY_S)
+    clock = release - day * DAY_S
+    assert clock.min() >= 8 * 3600.0
+    assert clock.min() < 8 * 3600.0 + 1.0
+    assert clock.max() < 9 * 3600.0
+    assert clock.max() > 9 * 3600.0 - 1.0
+    # 1.5 days of arrivals: the last request falls on the second day, about half-way
+    assert day[-1] == 1.0
+    assert 8.4 * 3600.0 < clock[-1] < 8.6 * 3600.0
+
+
+def test_default_rate_and_working_hours(m100) -> None:
+    net = _net([1, 1, 1])
+    assert generate_requests(net, m100, 40, 9) == generate_requests(
+        net, m100, 40, 9, requests_per_day=200.0, working_hours=(8.0, 18.0))
