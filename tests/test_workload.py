@@ -165,3 +165,14 @@ def test_default_rate_and_working_hours(m100) -> None:
     net = _net([1, 1, 1])
     assert generate_requests(net, m100, 40, 9) == generate_requests(
         net, m100, 40, 9, requests_per_day=200.0, working_hours=(8.0, 18.0))
+
+
+def test_the_time_bound_is_checked_on_the_last_release(m100) -> None:
+    # One request per 10 000 days: the second arrives some 2e9 s in, well within the bound of
+    # 1e10 s; the fortieth some 3.5e10 s in, past it
+    with pytest.raises(ValidationError) as err:
+        generate_requests(_net([1, 1, 1]), m100, 40, 0, requests_per_day=1e-4)
+    assert str(err.value) == (
+        "requests_per_day: got 0.0001; 40 requests at this rate would be released past the "
+        "time bound of 1e+10 s"
+    )
