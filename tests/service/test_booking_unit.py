@@ -323,3 +323,39 @@ def test_query_reservations_by_station_and_window(factory) -> None:
     assert spans(limit=1) == [("S00", 0, 100.0)]
     with factory() as session:
         assert {op for _, op in query_reservations(session)} == {None}  # no booking owns them
+
+
+def test_reservations_are_listed_by_station_pad_and_start(factory) -> None:
+    with write_session(factory) as session:
+        session.add_all([
+            PadReservation(station="S11", pad=0, start_s=10.0, end_s=20.0, cancelled=False),
+            PadReservation(station="S00", pad=1, start_s=150.0, end_s=160.0, cancelled=False),
+            PadReservation(station="S00", pad=0, start_s=300.0, end_s=310.0, cancelled=False),
+            PadReservation(station="S00", pad=0, start_s=100.0, end_s=110.0, cancelled=False),
+        ])
+    with factory() as session:
+        got = [(r.station, r.pad, r.start_s) for r, _ in query_reservations(session)]
+    assert got == [("S00", 0, 100.0), ("S00", 0, 300.0), ("S00", 1, 150.0), ("S11", 0, 10.0)]
+
+
+def test_a_new_key_makes_a_new_booking(factory, near) -> None:
+    first = book(factory, near, 1, _order("S00", "S01"), idempotency_key="a")
+    second = book(factory, near, 1, _order("S10", "S11"), idempotency_key="b")
+    assert second.created
+    assert second.booking.id != first.booking.id
+    assert (second.booking.source, second.booking.idempotency_key) == ("S10", "b")
+
+
+def test_cancel_frees_the_booked_airspace_of_that_booking_only(factory, near) -> None:
+    from skyroute.service.tables import AirspaceInterval, AirspaceLeg
+
+    a = book(factory, near, 1, _order("S00", "S01")).booking
+    b = book(factory, near, 1, _order("S10", "S11")).booking
+    cancel(factory, 1, a.id)
+    with factory() as session:
+        for table in (AirspaceLeg, AirspaceInterval):
+            rows = session.query(table).all()
+            assert rows, table.__name__  # airspace is on by default: every flight holds some
+            assert {r.booking_id for r in rows} == {a.id, b.id}
+            for r in rows:
+                assert r.cancelled is (r.booking_id == a.id)
