@@ -47,7 +47,8 @@ pytestmark = pytest.mark.filterwarnings("ignore:The Result.tuples:DeprecationWar
 
 @pytest.fixture
 def factory(tmp_path: Path) -> Iterator[sessionmaker[Session]]:
-    engine = make_engine(f"sqlite:///{tmp_path / 'book.db'}")
+    # a short lock wait: a booking left holding the write lock fails the test in seconds
+    engine = make_engine(f"sqlite:///{tmp_path / 'book.db'}", busy_timeout_s=2.0)
     upgrade(engine)
     sessions = sessionmaker(engine, expire_on_commit=False)
     with write_session(sessions) as session:
@@ -59,7 +60,8 @@ def factory(tmp_path: Path) -> Iterator[sessionmaker[Session]]:
 
 def _state(db: str, grid: Path, scale: float, **kw: object) -> PlanningState:
     return PlanningState.from_settings(
-        ServiceSettings(db_url=db, network=str(grid), distance_scale=scale, **kw)  # type: ignore[arg-type]
+        ServiceSettings(db_url=db, network=str(grid), distance_scale=scale,  # type: ignore[arg-type]
+                        max_attempts=2, busy_timeout_s=2.0, **kw)
     )
 
 
