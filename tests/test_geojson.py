@@ -382,3 +382,40 @@ def test_save_and_load_again(tmp_path: Path) -> None:
         save_network(net, path, exclusive=True)
     save_network(net, tmp_path / "new.geojson", exclusive=True)
     assert (tmp_path / "new.geojson").exists()
+
+
+def test_problems_of_a_file_are_the_readers_messages_without_their_prefix(tmp_path: Path) -> None:
+    latin = tmp_path / "latin.geojson"
+    latin.write_bytes(b"\xff\xfe\x00garbage\xff")
+    with pytest.raises(NetworkFileError) as err:
+        load_network(latin)
+    assert err.value.problems == [
+        "not UTF-8 text (byte 0xff at offset 0); expected a UTF-8 text file"]
+    # a message with ": " of its own keeps it (only the reader's prefix is cut)
+    digits = "1" * 5000
+    try:
+        int(digits)
+    except ValueError as exc:
+        python_says = str(exc)
+    huge = tmp_path / "huge.geojson"
+    huge.write_text('{"type": ' + digits + "}")
+    with pytest.raises(NetworkFileError) as err:
+        load_network(huge)
+    assert err.value.problems == [f"not valid JSON ({python_says[:100]})"]
+
+
+def test_a_bare_file_name_in_the_working_folder_is_a_file(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    Path("town.geojson").write_text(json.dumps(doc(*three())))
+    assert load_network("town.geojson").ids == ("A", "B", "C")
+    # a path with a folder but no suffix is read as a file, and a missing one is a file problem
+    with pytest.raises(NetworkFileError) as err:
+        load_network(str(tmp_path / "nosuffix"))
+    assert err.value.source == str(tmp_path / "nosuffix")
+
+
+def test_written_latitudes_are_rounded_to_seven_decimals_too() -> None:
+    net = network_from_geojson(doc(station("A", 0.0), station("B", 0.004, 0.00312345678)))
+    out = network_to_geojson(net)
+    assert out["features"][1]["geometry"]["coordinates"] == [
+        round(LON + 0.004, 7), round(LAT + 0.00312345678, 7)]
