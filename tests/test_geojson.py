@@ -419,3 +419,36 @@ def test_written_latitudes_are_rounded_to_seven_decimals_too() -> None:
     out = network_to_geojson(net)
     assert out["features"][1]["geometry"]["coordinates"] == [
         round(LON + 0.004, 7), round(LAT + 0.00312345678, 7)]
+
+
+def test_feature_problems_name_the_feature_whatever_its_properties() -> None:
+    bad_props = {"type": "Feature", "properties": [1], "geometry": {"type": "Point"}}
+    no_coords = station("Q", 0.02)
+    no_coords["geometry"]["coordinates"] = [LON]
+    bad_limit = zone("Z", 151.3, 151.31, -33.9, -33.89, lower_limit_m="high")
+    found = problems(doc(*three(), bad_props, no_coords, bad_limit))
+    assert found[0] == "feature 3: missing 'properties' or 'geometry' object"
+    assert found[1].startswith("station 'Q' (feature 4): coordinates [")
+    assert len(found) == 3
+    assert found[2].startswith("feature 5 ('Z'): ")
+
+
+def test_every_feature_is_checked_after_a_duplicate_id() -> None:
+    found = problems(doc(*three(), station("A", 0.012), {"type": "Thing"}))
+    assert found == ["station 'A' (feature 3): duplicate id 'A' (first used by feature 0)",
+                     "feature 4: expected a GeoJSON Feature"]
+
+
+def test_a_station_under_or_over_a_zones_band_is_not_inside_it() -> None:
+    # a zone from 100 m to 200 m above the ground over station B (at 25.5 m): B stays
+    high = zone("High", LON + 0.003, LON + 0.005, LAT - 0.001, LAT + 0.001,
+                lower_limit_m=100, upper_limit_m=200)
+    net = network_from_geojson(doc(*three(), high))
+    assert net.ids == ("A", "B", "C")
+    # from the surface to 20 m: B's rooftop at 25.5 m is above it
+    low = zone("Low", LON + 0.003, LON + 0.005, LAT - 0.001, LAT + 0.001, upper_limit_m=20)
+    assert network_from_geojson(doc(*three(), low)).ids == ("A", "B", "C")
+    # from the surface to 30 m: B is inside
+    assert problems(doc(*three(), zone("Mid", LON + 0.003, LON + 0.005, LAT - 0.001,
+                                       LAT + 0.001, upper_limit_m=30))) == [
+        "station 'B': lies inside no-fly zone 'Mid'"]
