@@ -621,3 +621,60 @@ def test_check_spacing() -> None:
         check_spacing(ids[:4], x[:4], np.zeros(4))
     assert "apart; expected" in str(err.value)
     assert "more pairs" not in str(err.value)
+
+
+def test_straight_lines_and_segments_away_from_the_origin() -> None:
+    net = _build([(100, 100), (400, 500), (100, 2000)], los_range_m=600.0)
+    assert net.straight_line_m(0, 1) == pytest.approx(500.0)
+    assert net.scaled(3).straight_line_m(1, 0) == pytest.approx(1500.0)
+    seg = build_segments(np.array([1.0, 4.0]), np.array([1.0, 5.0]), np.array([0.0, 0.0]),
+                         np.array([[0, 1]]))
+    assert seg.geometric_length_m.tolist() == [5.0, 5.0]
+    assert seg.heading_rad[0] == pytest.approx(math.atan2(4.0, 3.0))
+    assert seg.indptr.dtype == np.int64
+
+
+def test_an_unknown_station_is_named_with_the_networks_size() -> None:
+    net = _build([(0, 0), (300, 0), (0, 400)], los_range_m=510.0)
+    with pytest.raises(StationNotFound) as err:
+        net.index("N9")
+    assert str(err.value) == _station_not_found("station", "N9", 3)
+    with pytest.raises(StationNotFound) as err:
+        net.index("N9", field="source")
+    assert str(err.value) == _station_not_found("source", "N9", 3)
+
+
+def _station_not_found(field: str, sid: str, n: int) -> str:
+    return str(StationNotFound(field, sid, n))
+
+
+def test_matrix_weights_are_floats() -> None:
+    net = _build([(0, 0), (300, 0), (0, 400)], los_range_m=510.0)
+    m = net.matrix(np.array([1, 2, 3, 4, 5, 6]))
+    assert m.dtype == np.float64
+
+
+def test_zone_bands_read_amsl_limits_against_the_ground() -> None:
+    zones = [_zone_m("Z", 190, 210, 500, 600)]
+    limits = [VerticalLimits(lower_m=150.0, lower_reference="AMSL", upper_m=250.0,
+                             upper_reference="AMSL")]
+    net = _build([(0, 0), (300, 0)], zones=zones, zone_limits=limits, ground_elevation_m=50.0)
+    assert net.zone_bands[0].tolist() == [100.0]
+    assert net.zone_bands[1].tolist() == [200.0]
+
+
+def test_blocked_pairs_reads_each_pairs_own_band() -> None:
+    # three pairs crossing one wall 30-40 m up: [10, 60] meets it, [45, 60] and [0, 20] do not
+    x = np.array([0.0, 400.0, 0.0, 400.0, 0.0, 400.0])
+    y = np.array([0.0, 0.0, 50.0, 50.0, -50.0, -50.0])
+    pairs = np.array([[0, 1], [2, 3], [4, 5]])
+    wall = shapely.box(190, -100, 210, 100)
+    bands = (np.array([10.0, 45.0, 0.0]), np.array([60.0, 60.0, 20.0]))
+    zone = (np.array([30.0]), np.array([40.0]))
+    assert blocked_pairs(x, y, pairs, [wall], 1.0, pair_bands=bands,
+                         zone_bands=zone).tolist() == [True, False, False]
+    # bands of the pairs alone, without the zones': every crossing blocks
+    assert blocked_pairs(x, y, pairs, [wall], 1.0, pair_bands=bands).tolist() == [
+        True, True, True]
+    assert blocked_pairs(x, y, pairs, [wall], 1.0, zone_bands=zone).tolist() == [
+        True, True, True]
