@@ -678,3 +678,24 @@ def test_blocked_pairs_reads_each_pairs_own_band() -> None:
         True, True, True]
     assert blocked_pairs(x, y, pairs, [wall], 1.0, zone_bands=zone).tolist() == [
         True, True, True]
+
+
+def test_check_spacing_of_two_stations_and_the_order_of_the_pairs() -> None:
+    with pytest.raises(ValidationError) as err:
+        check_spacing(["a", "b"], np.array([0.0, 0.3]), np.array([5.0, 5.4]))
+    assert str(err.value).startswith("stations: 'a' and 'b' are 0.50 m apart; expected")
+    # a-d and b-c are close; the pairs are named in the order of their first station
+    x = np.array([0.0, 10.0, 10.5, 0.5])
+    with pytest.raises(ValidationError) as err:
+        check_spacing(["a", "b", "c", "d"], x, np.zeros(4))
+    assert str(err.value).startswith(
+        "stations: 'a' and 'd' are 0.50 m apart; 'b' and 'c' are 0.50 m apart; expected")
+
+
+def test_check_pads_counts_the_fourth_bad_station_as_one_more() -> None:
+    with pytest.raises(ValidationError) as err:
+        check_pads(["a", "b", "c", "d"], [-1, -2, -3, -4])
+    assert str(err.value) == (
+        "pads: station 'a' has -1, 'b' has -2, 'c' has -3 and 1 more, expected 0 to 1000 pads "
+        "per station"
+    )
