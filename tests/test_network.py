@@ -699,3 +699,25 @@ def test_check_pads_counts_the_fourth_bad_station_as_one_more() -> None:
         "pads: station 'a' has -1, 'b' has -2, 'c' has -3 and 1 more, expected 0 to 1000 pads "
         "per station"
     )
+
+
+def test_a_climb_through_a_zones_band_is_blocked() -> None:
+    # rooftops at 10 m and 60 m either side of a zone closed from 30 m to 40 m: the straight
+    # line between them climbs through it
+    zones = [_zone_m("Band", 190, 210, -100, 100)]
+    limits = [VerticalLimits(lower_m=30.0, upper_m=40.0)]
+    net = _build([(0, 0), (400, 0)], alt=[10.0, 60.0], zones=zones, zone_limits=limits,
+                 los_range_m=450.0, clearance_m=5.0)
+    assert net.n_segments == 0
+    flat = _build([(0, 0), (400, 0)], alt=[45.0, 60.0], zones=zones, zone_limits=limits,
+                  los_range_m=450.0, clearance_m=5.0)
+    assert flat.n_segments == 2
+
+
+def test_integer_coordinates_and_altitudes_are_stored_as_floats() -> None:
+    net = Network.build(name="i", ids=["A", "B"], names=["A", "B"], lon=[151, 152],
+                        lat=[-33, -33], altitude_m=[0, 10], pads=[1, 1])
+    assert net.lon.dtype == np.float64
+    assert net.lat.dtype == np.float64
+    assert net.altitude_m.dtype == np.float64
+    assert net.altitude_m.tolist() == [0.0, 10.0]
