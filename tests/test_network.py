@@ -721,3 +721,14 @@ def test_integer_coordinates_and_altitudes_are_stored_as_floats() -> None:
     assert net.lat.dtype == np.float64
     assert net.altitude_m.dtype == np.float64
     assert net.altitude_m.tolist() == [0.0, 10.0]
+
+
+def test_the_network_keeps_its_projection() -> None:
+    net = _build([(0, 0), (300, 0)])
+    assert net.projection is PROJ
+    lon, lat = PROJ.inverse(np.array([0.0, 300.0]), np.array([0.0, 0.0]))
+    own = Network.build(name="p", ids=["A", "B"], names=["A", "B"], lon=lon, lat=lat,
+                        altitude_m=np.zeros(2), pads=np.ones(2, dtype=int))
+    x, y = own.projection.forward(own.lon, own.lat)
+    assert x.tolist() == own.x.tolist()
+    assert y.tolist() == own.y.tolist()
