@@ -93,10 +93,13 @@ def test_a_booking_stores_the_order_and_its_plan(factory, near) -> None:
     order = _order()
     before = time.time()
     r = book(factory, near, 1, order)
+    took_ms = (time.time() - before) * 1000.0
     assert r.created
     assert r.attempts == 1
     assert set(r.timings_ms) == {"lock", "read", "plan", "write"}
     assert all(v >= 0.0 for v in r.timings_ms.values())
+    # the parts of the call it times (all but the order's checks) add up to most of it
+    assert 0.5 * took_ms <= sum(r.timings_ms.values()) <= took_ms
     b = r.booking
     assert len(b.id) == 32
     check_booking_id(b.id)
@@ -148,7 +151,9 @@ def test_idempotent_replay_and_a_reused_key(factory, near) -> None:
     first = book(factory, near, 1, order, idempotency_key="k-1")
     again = book(factory, near, 1, order, idempotency_key="k-1")
     assert first.created
-    assert not again.created
+    assert again.created is False
+    assert again.attempts == 1
+    assert set(again.timings_ms) == {"lock", "read", "plan", "write"}
     assert again.booking.id == first.booking.id
     assert again.booking.idempotency_key == "k-1"
     assert _count(factory, Booking) == 1
@@ -361,3 +366,12 @@ def test_cancel_frees_the_booked_airspace_of_that_booking_only(factory, near) ->
             assert {r.booking_id for r in rows} == {a.id, b.id}
             for r in rows:
                 assert r.cancelled is (r.booking_id == a.id)
+
+
+def test_without_airspace_a_booking_holds_no_airspace(factory, grid_path, tmp_path) -> None:
+    from skyroute.service.tables import AirspaceLeg
+
+    state = _state(f"sqlite:///{tmp_path / 'book.db'}", grid_path, 1.0, airspace=False)
+    book(factory, state, 1, _order("S00", "S01"))
+    assert _count(factory, Booking) == 1
+    assert _count(factory, AirspaceLeg) == 0
