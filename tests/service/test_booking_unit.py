@@ -41,9 +41,6 @@ from .support import GRID_SCALE
 
 HOUR = 3600.0
 
-# query_reservations reads its rows with Result.tuples(), which SQLAlchemy 2.1 deprecates.
-pytestmark = pytest.mark.filterwarnings("ignore:The Result.tuples:DeprecationWarning")
-
 
 @pytest.fixture
 def factory(tmp_path: Path) -> Iterator[sessionmaker[Session]]:
