@@ -827,3 +827,22 @@ def test_export_flies_the_levels_a_plan_file_records(tmp_path):
     flown = [leg.cruise_altitude_m for a in sc.aircraft for leg in a.legs]
     assert flown == pytest.approx(expected)
     assert max(expected) > roof + 30.0  # a leg above level 0: the levels were applied
+
+
+def test_bad_levels_in_a_plan_file_are_named(tmp_path):
+    import json
+
+    r = _cli("plan", "--source", "S01", "--destination", "S20", "--payload-kg", "0.5",
+             "--planner", "optimal", "--levels", "2", "--json")
+    assert r.exit_code == 0, r.output
+    for field, value, name in (("spacing_m", "abc", "level_spacing_m"), ("count", 0, "levels")):
+        records = json.loads(r.output)
+        records[0]["context"]["levels"][field] = value
+        plan = tmp_path / f"plan-{field}.json"
+        plan.write_text(json.dumps(records))
+        out = tmp_path / "plan.scn"
+        bad = _cli("export", "bluesky", str(plan), "--out", str(out))
+        assert bad.exit_code != 0
+        assert f"{name}: got {value!r}" in bad.output
+        assert "Traceback" not in bad.output
+        assert not out.exists()

@@ -142,9 +142,8 @@ def load_input(
         drone = str(cfg["drone"]) if isinstance(cfg.get("drone"), str) else None
         net = net.scaled(data.distance_scale)
         if cfg.get("levels") is not None:  # as the experiment flew it (flown_network)
-            net = levelled(
-                net, cfg["levels"], float(cfg.get("level_spacing_m", DEFAULT_LEVEL_SPACING_M))
-            )
+            # the values are checked by FlightLevels, which names the field
+            net = levelled(net, cfg["levels"], cfg.get("level_spacing_m", DEFAULT_LEVEL_SPACING_M))
         wind: Wind = ConstantWind(float(cfg["wind_speed_mps"]), float(cfg["wind_from_deg"]))
         by_planner = data.plans
         plans = [p for group in by_planner.values() for p in group]
@@ -173,11 +172,9 @@ def load_input(
         net = net.scaled(scale) if scale != 1.0 else net
         planned_levels = None if context is None else context.get("levels")
         if isinstance(planned_levels, dict):  # the plans were made with flight levels
-            net = levelled(
-                net,
-                planned_levels.get("count"),
-                float(planned_levels.get("spacing_m", DEFAULT_LEVEL_SPACING_M)),
-            )
+            # the values are checked by FlightLevels, which names the field
+            spacing = planned_levels.get("spacing_m", DEFAULT_LEVEL_SPACING_M)
+            net = levelled(net, planned_levels.get("count"), spacing)
     names = sorted({str(p.get("planner")) for p in plans})
     if planner_name is not None:
         if planner_name not in names:
