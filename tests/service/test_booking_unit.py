@@ -10,7 +10,7 @@ public functions are called, so the tests hold whatever the inside of a booking 
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -19,6 +19,7 @@ from sqlalchemy.orm import Session, sessionmaker
 from skyroute.errors import ValidationError
 from skyroute.model.request import Request
 from skyroute.service.booking import (
+    BookingConflict,
     BookingNotFound,
     BookingStarted,
     Undeliverable,
@@ -372,3 +373,268 @@ def test_without_airspace_a_booking_holds_no_airspace(factory, grid_path, tmp_pa
     book(factory, state, 1, _order("S00", "S01"))
     assert _count(factory, Booking) == 1
     assert _count(factory, AirspaceLeg) == 0
+
+
+# ------------------------------------------------------------------ racing bookings
+class _Racing:
+    """A session factory that runs ``rival(k)`` just before the ``k``-th session it opens.
+
+    :func:`book` opens one session to read the calendar and one to write, so the write of
+    attempt ``n`` is session ``2 n``: a rival booked there commits after the snapshot was
+    read and before the write, the race of two workers booking at once.
+    """
+
+    def __init__(self, factory: sessionmaker[Session],
+                 rival: Callable[[int], None]) -> None:
+        self.factory = factory
+        self.rival = rival
+        self.opened = 0
+
+    def __call__(self, **kw: object) -> Session:
+        self.opened += 1
+        self.rival(self.opened)
+        return self.factory(**kw)  # type: ignore[arg-type]
+
+
+def _held(booking: Booking) -> list[tuple[str, int, float, float]]:
+    return sorted((x.station, x.pad, x.start_s, x.end_s) for x in booking.reservations)
+
+
+def _legs(factory: sessionmaker[Session],
+          booking_id: str) -> list[tuple[str, str, float, float]]:
+    from skyroute.service.tables import AirspaceLeg
+
+    with factory() as session:
+        rows = session.query(AirspaceLeg).filter(AirspaceLeg.booking_id == booking_id).all()
+        return sorted((r.origin, r.target, r.depart_s, r.arrive_s) for r in rows)
+
+
+def _sequential(tmp_path: Path, state: PlanningState,
+                orders: list[Order]) -> list[Booking]:
+    """The same orders booked one after the other on a fresh database (no race)."""
+    engine = make_engine(f"sqlite:///{tmp_path / 'alone.db'}", busy_timeout_s=2.0)
+    upgrade(engine)
+    sessions = sessionmaker(engine, expire_on_commit=False)
+    with write_session(sessions) as session:
+        session.add_all([Operator(id=1, name="one", created_s=0.0),
+                         Operator(id=2, name="two", created_s=0.0)])
+    try:
+        return [book(sessions, state, 2 - k % 2, o).booking for k, o in enumerate(orders)]
+    finally:
+        engine.dispose()
+
+
+@pytest.fixture
+def any_factory(db_url: str) -> Iterator[sessionmaker[Session]]:
+    """A fresh database of each kind (SQLite, PostgreSQL) with operators 1 and 2."""
+    engine = make_engine(db_url, busy_timeout_s=2.0)
+    upgrade(engine)
+    sessions = sessionmaker(engine, expire_on_commit=False)
+    with write_session(sessions) as session:
+        session.add_all([Operator(id=1, name="one", created_s=0.0),
+                         Operator(id=2, name="two", created_s=0.0)])
+    yield sessions
+    engine.dispose()
+
+
+def test_a_booking_planned_on_a_stale_calendar_is_re_planned_around_the_rival(
+    any_factory, far, tmp_path
+) -> None:
+    factory = any_factory
+    order = _order("S00", "S22", payload=0.0)
+    rivals: list[Booking] = []
+
+    def rival(k: int) -> None:
+        if k == 2:  # after the first attempt read the empty calendar, before it writes
+            rivals.append(book(factory, far, 2, order).booking)
+
+    r = book(_Racing(factory, rival), far, 1, order)
+    assert r.created
+    assert r.attempts == 2  # the first write was refused by the pads' guard
+    (b,) = rivals
+    assert b.reservations, "the trip across the grid must hold pads"
+    # the rival got what the order gets on an empty calendar, the re-planned booking what it
+    # gets booked after the rival: the same as booking the two one after the other
+    first, second = _sequential(tmp_path, far, [order, order])
+    assert _held(b) == _held(first)
+    assert _held(r.booking) == _held(second)
+    assert _held(r.booking) != _held(b)
+    a = {(x.station, x.pad): (x.start_s, x.end_s) for x in b.reservations}
+    for x in r.booking.reservations:  # no pad held twice at once
+        if (x.station, x.pad) in a:
+            s, e = a[(x.station, x.pad)]
+            assert x.end_s <= s or x.start_s >= e
+    # the refused attempt left nothing: two bookings, each with its own pads and legs
+    assert _count(factory, Booking) == 2
+    with factory() as session:
+        stored = sorted((row.booking_id, row.station, row.pad, row.start_s, row.end_s)
+                        for row, _ in query_reservations(session))
+    assert stored == sorted([(b.id, *h) for h in _held(b)]
+                            + [(r.booking.id, *h) for h in _held(r.booking)])
+    assert plan_of(r.booking)["request"] == r.booking.id
+    assert _legs(factory, r.booking.id)
+    assert _legs(factory, b.id)
+
+
+def test_a_flight_refused_by_the_airspace_guard_departs_after_the_rival(
+    factory, near, tmp_path
+) -> None:
+    # a neighbour at scale 1 holds no pad: only the corridor S00 -> S01 is contended
+    order = _order("S00", "S01")
+    rivals: list[Booking] = []
+
+    def rival(k: int) -> None:
+        if k == 2:
+            rivals.append(book(factory, near, 2, order).booking)
+
+    r = book(_Racing(factory, rival), near, 1, order)
+    assert (r.created, r.attempts) == (True, 2)
+    (b,) = rivals
+    assert r.booking.reservations == []
+    assert b.reservations == []
+    first, second = _sequential(tmp_path, near, [order, order])
+    assert plan_of(b)["legs"] == plan_of(first)["legs"]
+    legs_b, legs_r = _legs(factory, b.id), _legs(factory, r.booking.id)
+    # the same flight one headway (5 s) behind the rival's: released at the same second, it
+    # waits at S00 for the rival to be 5 s down the corridor, so it is delivered 5 s later
+    assert near.settings.headway_s == 5.0
+    ((o, t, depart, arrive),) = legs_b
+    assert (o, t) == ("S00", "S01")
+    assert legs_r == [("S00", "S01", pytest.approx(depart + 5.0, abs=1e-6),
+                       pytest.approx(arrive + 5.0, abs=1e-6))]
+    assert plan_of(r.booking)["delivery_time_s"] == pytest.approx(
+        plan_of(b)["delivery_time_s"] + 5.0, abs=1e-6)
+    assert plan_of(r.booking)["legs"] == plan_of(second)["legs"]
+    assert _count(factory, Booking) == 2
+
+
+def test_bookings_that_lose_every_race_are_refused_naming_the_conflict(
+    factory, far
+) -> None:
+    order = _order("S00", "S22", payload=0.0)
+    rivals: list[Booking] = []
+
+    def rival(k: int) -> None:
+        if k % 2 == 0:  # before every write: each re-plan meets a new rival
+            rivals.append(book(factory, far, 2, order).booking)
+
+    with pytest.raises(BookingConflict) as err:
+        book(_Racing(factory, rival), far, 1, order)  # max_attempts=2
+    assert str(err.value) == (
+        "booking not committed after 2 attempts: concurrent bookings took the pads or the "
+        "airspace on every re-plan; retry"
+    )
+    assert len(rivals) == 2
+    # nothing of the refused booking is stored: only the two rivals and their pads
+    assert _count(factory, Booking) == 2
+    with factory() as session:
+        assert {row.booking_id for row, _ in query_reservations(session)} == {
+            x.id for x in rivals}
+        assert {b.operator_id for b in list_bookings(session, 2)} == {2}
+        assert list_bookings(session, 1) == []
+
+
+def test_one_attempt_is_refused_at_the_first_conflict(factory, grid_path, tmp_path) -> None:
+    state = PlanningState.from_settings(ServiceSettings(
+        db_url=f"sqlite:///{tmp_path / 'book.db'}", network=str(grid_path),  # type: ignore[arg-type]
+        distance_scale=1.0, max_attempts=1, busy_timeout_s=2.0))
+    order = _order("S00", "S01")
+    racing = _Racing(factory, lambda k: book(factory, state, 2, order) if k == 2 else None)
+    with pytest.raises(BookingConflict) as err:
+        book(racing, state, 1, order)
+    assert str(err.value) == (
+        "booking not committed after 1 attempts: concurrent bookings took the pads or the "
+        "airspace on every re-plan; retry"
+    )
+    assert racing.opened == 2  # one read, one refused write, no second attempt
+    assert _count(factory, Booking) == 1
+
+
+def test_a_concurrent_replay_of_the_same_key_returns_the_rivals_booking(
+    any_factory, near
+) -> None:
+    factory = any_factory
+    order = _order("S00", "S01")
+    rivals: list[Booking] = []
+
+    def rival(k: int) -> None:
+        if k == 2:  # the same request, sent twice: the other copy commits first
+            rivals.append(book(factory, near, 1, order, idempotency_key="k-9").booking)
+
+    r = book(_Racing(factory, rival), near, 1, order, idempotency_key="k-9")
+    (b,) = rivals
+    assert (r.created, r.attempts) == (False, 2)  # refused by the key, then found by it
+    assert r.booking.id == b.id
+    assert _count(factory, Booking) == 1
+
+
+def test_a_concurrent_key_that_never_finishes_is_refused(factory, near) -> None:
+    order = _order("S00", "S01")
+
+    def rival(k: int) -> None:
+        # the other request with the key commits before every write, then is gone again
+        # by the next read (cancelled rows keep the key, so delete it as a crash would)
+        if k % 2 == 0:
+            book(factory, near, 1, order, idempotency_key="k-7")
+        elif k > 1:
+            with write_session(factory) as session:
+                session.query(PadReservation).delete()
+                from skyroute.service.tables import AirspaceInterval, AirspaceLeg
+                session.query(AirspaceInterval).delete()
+                session.query(AirspaceLeg).delete()
+                session.query(Booking).delete()
+
+    with pytest.raises(BookingConflict) as err:
+        book(_Racing(factory, rival), near, 1, order, idempotency_key="k-7")
+    assert str(err.value) == (
+        "booking not committed after 2 attempts: a concurrent request with the same "
+        "Idempotency-Key did not finish; retry"
+    )
+
+
+def test_a_write_lock_held_elsewhere_is_waited_out_then_refused(grid_path, tmp_path) -> None:
+    import sqlite3
+
+    path = tmp_path / "locked.db"
+    engine = make_engine(f"sqlite:///{path}", busy_timeout_s=0.1)
+    upgrade(engine)
+    sessions = sessionmaker(engine, expire_on_commit=False)
+    with write_session(sessions) as session:
+        session.add(Operator(id=1, name="one", created_s=0.0))
+    state = _state(f"sqlite:///{path}", grid_path, 1.0)
+    holder = sqlite3.connect(path, isolation_level=None)
+    try:
+        holder.execute("BEGIN IMMEDIATE")  # another writer holds the lock throughout
+        with pytest.raises(BookingConflict) as err:
+            book(sessions, state, 1, _order("S00", "S01"))
+        assert str(err.value) == (
+            "booking not committed after 2 attempts: the database stayed locked; retry"
+        )
+
+        def release(k: int) -> None:
+            if k == 3:  # the other writer commits before the second attempt reads
+                holder.execute("COMMIT")
+
+        r = book(_Racing(sessions, release), state, 1, _order("S00", "S01"))
+        assert (r.created, r.attempts) == (True, 2)
+    finally:
+        if holder.in_transaction:
+            holder.execute("ROLLBACK")
+        holder.close()
+        engine.dispose()
+    with sessions() as session:
+        assert [b.id for b in list_bookings(session, 1)] == [r.booking.id]
+
+
+def test_an_error_that_is_no_conflict_is_raised_at_once(factory, near) -> None:
+    from sqlalchemy import exc as sa_exc
+
+    def rival(k: int) -> None:
+        if k == 2:  # the operator is gone before the write: its foreign key fails
+            with write_session(factory) as session:
+                session.query(Operator).filter(Operator.id == 1).delete()
+
+    racing = _Racing(factory, rival)
+    with pytest.raises(sa_exc.IntegrityError):
+        book(racing, near, 1, _order("S00", "S01"))
+    assert racing.opened == 2  # not retried
