@@ -458,7 +458,12 @@ def test_a_booking_planned_on_a_stale_calendar_is_re_planned_around_the_rival(
     first, second = _sequential(tmp_path, far, [order, order])
     assert _held(b) == _held(first)
     assert _held(r.booking) == _held(second)
-    assert _held(r.booking) != _held(b)
+    # by hand: the shortest trip is the diagonal, charging once at the centre S11 (its only
+    # pad); the re-plan cannot have that pad while the rival charges, so it charges elsewhere
+    assert plan_of(b)["route"] == ["S00", "S11", "S22"]
+    assert [(x.station, x.pad) for x in b.reservations] == [("S11", 0)]
+    assert r.booking.reservations
+    assert "S11" not in {x.station for x in r.booking.reservations}
     a = {(x.station, x.pad): (x.start_s, x.end_s) for x in b.reservations}
     for x in r.booking.reservations:  # no pad held twice at once
         if (x.station, x.pad) in a:
