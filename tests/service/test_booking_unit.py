@@ -482,8 +482,10 @@ def test_a_booking_planned_on_a_stale_calendar_is_re_planned_around_the_rival(
 
 
 def test_a_flight_refused_by_the_airspace_guard_departs_after_the_rival(
-    factory, near, tmp_path
+    any_factory, near, tmp_path
 ) -> None:
+    # PostgreSQL refuses it by its exclusion constraints' SQLSTATE (23P01), SQLite by a trigger
+    factory = any_factory
     # a neighbour at scale 1 holds no pad: only the corridor S00 -> S01 is contended
     order = _order("S00", "S01")
     rivals: list[Booking] = []
