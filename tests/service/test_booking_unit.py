@@ -22,6 +22,7 @@ from skyroute.service.booking import (
     BookingConflict,
     BookingNotFound,
     BookingStarted,
+    BookResult,
     Undeliverable,
     book,
     cancel,
@@ -34,6 +35,7 @@ from skyroute.service.booking import (
 )
 from skyroute.service.db import make_engine, write_session
 from skyroute.service.migrate import upgrade
+from skyroute.service.mirror import CalendarMirror
 from skyroute.service.planning import Order, PlanningState
 from skyroute.service.settings import ServiceSettings
 from skyroute.service.tables import Booking, Operator, PadReservation
@@ -645,3 +647,102 @@ def test_an_error_that_is_no_conflict_is_raised_at_once(factory, near) -> None:
     with pytest.raises(sa_exc.IntegrityError):
         book(racing, near, 1, _order("S00", "S01"))
     assert racing.opened == 2  # not retried
+
+
+# ------------------------------------------------------- with a calendar mirror (PostgreSQL)
+@pytest.fixture
+def pg_factory(pg_database: Callable[[], str]) -> Iterator[sessionmaker[Session]]:
+    """A fresh PostgreSQL database with operators 1 and 2 (the mirror reads PostgreSQL's
+    transaction ids)."""
+    engine = make_engine(pg_database(), busy_timeout_s=2.0)
+    upgrade(engine)
+    sessions = sessionmaker(engine, expire_on_commit=False)
+    with write_session(sessions) as session:
+        session.add_all([Operator(id=1, name="one", created_s=0.0),
+                         Operator(id=2, name="two", created_s=0.0)])
+    yield sessions
+    engine.dispose()
+
+
+def _mirror(state: PlanningState, airspace: bool = True) -> CalendarMirror:
+    return CalendarMirror(state.network, state.crossings, state.settings.headway_s,
+                          airspace=airspace, horizon_s=1e12)
+
+
+def test_bookings_through_a_mirror_are_those_made_without_one(pg_factory, far, tmp_path) -> None:
+    factory = pg_factory
+    order = _order("S00", "S22", payload=0.0)
+    mirror = _mirror(far)
+    got = [book(factory, far, 1 + k % 2, order, mirror=mirror) for k in range(2)]
+    assert [r.attempts for r in got] == [1, 1]
+    alone = _sequential(tmp_path, far, [order, order])
+    assert [_held(r.booking) for r in got] == [_held(b) for b in alone]
+    assert [plan_of(r.booking)["legs"] for r in got] == [plan_of(b)["legs"] for b in alone]
+    for r in got:
+        assert _legs(factory, r.booking.id)  # its flights are written
+        assert plan_of(r.booking)["request"] == r.booking.id
+
+
+def test_a_mirror_without_airspace_books_pads_only(pg_factory, grid_path, tmp_path) -> None:
+    factory = pg_factory
+    from skyroute.service.tables import AirspaceLeg
+
+    state = _state(f"sqlite:///{tmp_path / 'book.db'}", grid_path, GRID_SCALE, airspace=False)
+    r = book(factory, state, 1, _order("S00", "S22", payload=0.0), mirror=_mirror(state, False))
+    assert [(x.station, x.pad) for x in r.booking.reservations] == [("S11", 0)]
+    assert _count(factory, AirspaceLeg) == 0
+
+
+def test_a_write_refused_behind_a_mirror_is_dropped_from_it_and_re_planned(
+    pg_factory, far, tmp_path
+) -> None:
+    factory = pg_factory
+    order = _order("S00", "S22", payload=0.0)
+    mine, theirs = _mirror(far), _mirror(far)  # two workers' mirrors over one database
+    rivals: list[Booking] = []
+
+    def rival(k: int) -> None:
+        if k == 2:  # the other worker commits after this one planned and held its pads
+            rivals.append(book(factory, far, 2, order, mirror=theirs).booking)
+
+    r = book(_Racing(factory, rival), far, 1, order, mirror=mine)
+    assert (r.created, r.attempts) == (True, 2)
+    first, second, third = _sequential(tmp_path, far, [order, order, order])
+    assert _held(rivals[0]) == _held(first)
+    assert _held(r.booking) == _held(second)
+    # the refused plan was dropped from the mirror: the next booking sees only what is stored
+    nxt = book(factory, far, 1, order, mirror=mine)
+    assert nxt.attempts == 1
+    assert _held(nxt.booking) == _held(third)
+
+
+def test_a_plan_that_a_booking_held_meanwhile_meets_is_re_planned_before_writing(
+    pg_factory, far, tmp_path
+) -> None:
+    factory = pg_factory
+    order = _order("S00", "S22", payload=0.0)
+    rivals: list[BookResult] = []
+    started: list[bool] = []
+
+    class Racing(CalendarMirror):
+        """One worker's mirror where a second request books right after the first copied
+        the calendars to plan on (two requests of one worker, planned at once)."""
+
+        def copy(self):  # type: ignore[no-untyped-def]
+            pads_air = super().copy()
+            if not started:
+                started.append(True)
+                rivals.append(book(factory, far, 2, order, mirror=self))
+            return pads_air
+
+    mirror = Racing(far.network, far.crossings, far.settings.headway_s, horizon_s=1e12)
+    r = book(factory, far, 1, order, mirror=mirror)
+    (b,) = rivals
+    assert b.attempts == 1
+    # the mirror refused to hold a plan that meets the rival's pads: it was planned again
+    # (read, plan) before its only write
+    assert r.attempts == 2
+    alone = _sequential(tmp_path, far, [order, order])
+    assert _held(b.booking) == _held(alone[0])
+    assert _held(r.booking) == _held(alone[1])
+    assert _count(factory, Booking) == 2
