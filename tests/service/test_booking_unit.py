@@ -161,6 +161,9 @@ def test_idempotent_replay_and_a_reused_key(factory, near) -> None:
     other = book(factory, near, 2, order, idempotency_key="k-1")
     assert other.created
     assert other.booking.id != first.booking.id
+    # each operator's replay finds its own booking under the shared key
+    assert book(factory, near, 2, order, idempotency_key="k-1").booking.id == other.booking.id
+    assert book(factory, near, 1, order, idempotency_key="k-1").booking.id == first.booking.id
     changed = Order(Request("x", "S00", "S10", order.request.release_s, 0.5), "optimal", "full")
     with pytest.raises(ValidationError) as err:
         book(factory, near, 1, changed, idempotency_key="k-1")
@@ -351,6 +354,10 @@ def test_a_new_key_makes_a_new_booking(factory, near) -> None:
     assert second.created
     assert second.booking.id != first.booking.id
     assert (second.booking.source, second.booking.idempotency_key) == ("S10", "b")
+    # a replay finds the booking of its own key, not the operator's first one
+    again = book(factory, near, 1, _order("S10", "S11", release=second.booking.release_s),
+                 idempotency_key="b")
+    assert (again.created, again.booking.id) == (False, second.booking.id)
 
 
 def test_cancel_frees_the_booked_airspace_of_that_booking_only(factory, near) -> None:
@@ -746,3 +753,23 @@ def test_a_plan_that_a_booking_held_meanwhile_meets_is_re_planned_before_writing
     assert _held(b.booking) == _held(alone[0])
     assert _held(r.booking) == _held(alone[1])
     assert _count(factory, Booking) == 2
+
+
+def test_a_flight_that_loses_every_race_on_postgresql_is_refused_naming_the_conflict(
+    pg_factory, near
+) -> None:
+    # the corridor's exclusion constraint refuses it by SQLSTATE 23P01 alone (its name is not
+    # one the message check knows), so the reason comes from that code
+    order = _order("S00", "S01")
+
+    def rival(k: int) -> None:
+        if k % 2 == 0:
+            book(pg_factory, near, 2, order)
+
+    with pytest.raises(BookingConflict) as err:
+        book(_Racing(pg_factory, rival), near, 1, order)
+    assert str(err.value) == (
+        "booking not committed after 2 attempts: concurrent bookings took the pads or the "
+        "airspace on every re-plan; retry"
+    )
+    assert _count(pg_factory, Booking) == 2
