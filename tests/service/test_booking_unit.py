@@ -773,3 +773,14 @@ def test_a_flight_that_loses_every_race_on_postgresql_is_refused_naming_the_conf
         "airspace on every re-plan; retry"
     )
     assert _count(pg_factory, Booking) == 2
+
+
+def test_an_undeliverable_order_through_a_mirror_writes_and_holds_nothing(
+    pg_factory, near
+) -> None:
+    mirror = _mirror(near)
+    with pytest.raises(Undeliverable):
+        book(pg_factory, near, 1, _order("S00", "ISLAND"), mirror=mirror)
+    assert _count(pg_factory, Booking) == 0
+    # nothing was held in the mirror either: the same trip is then booked at once
+    assert book(pg_factory, near, 1, _order("S00", "S01"), mirror=mirror).attempts == 1
