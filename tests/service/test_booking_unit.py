@@ -45,10 +45,10 @@ from .support import GRID_SCALE
 HOUR = 3600.0
 
 
-@pytest.fixture
-def factory(tmp_path: Path) -> Iterator[sessionmaker[Session]]:
+def _fresh(url: str) -> Iterator[sessionmaker[Session]]:
+    """A migrated database at ``url`` with operators 1 and 2, disposed of afterwards."""
     # a short lock wait: a booking left holding the write lock fails the test in seconds
-    engine = make_engine(f"sqlite:///{tmp_path / 'book.db'}", busy_timeout_s=2.0)
+    engine = make_engine(url, busy_timeout_s=2.0)
     upgrade(engine)
     sessions = sessionmaker(engine, expire_on_commit=False)
     with write_session(sessions) as session:
@@ -56,6 +56,11 @@ def factory(tmp_path: Path) -> Iterator[sessionmaker[Session]]:
                          Operator(id=2, name="two", created_s=0.0)])
     yield sessions
     engine.dispose()
+
+
+@pytest.fixture
+def factory(tmp_path: Path) -> Iterator[sessionmaker[Session]]:
+    yield from _fresh(f"sqlite:///{tmp_path / 'book.db'}")
 
 
 def _state(db: str, grid: Path, scale: float, **kw: object) -> PlanningState:
@@ -436,14 +441,7 @@ def _sequential(tmp_path: Path, state: PlanningState,
 @pytest.fixture
 def any_factory(db_url: str) -> Iterator[sessionmaker[Session]]:
     """A fresh database of each kind (SQLite, PostgreSQL) with operators 1 and 2."""
-    engine = make_engine(db_url, busy_timeout_s=2.0)
-    upgrade(engine)
-    sessions = sessionmaker(engine, expire_on_commit=False)
-    with write_session(sessions) as session:
-        session.add_all([Operator(id=1, name="one", created_s=0.0),
-                         Operator(id=2, name="two", created_s=0.0)])
-    yield sessions
-    engine.dispose()
+    yield from _fresh(db_url)
 
 
 def test_a_booking_planned_on_a_stale_calendar_is_re_planned_around_the_rival(

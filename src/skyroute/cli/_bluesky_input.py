@@ -141,9 +141,7 @@ def load_input(
             net = load_network(network_path if network_path is not None else cfg.get("network"))
         drone = str(cfg["drone"]) if isinstance(cfg.get("drone"), str) else None
         net = net.scaled(data.distance_scale)
-        if cfg.get("levels") is not None:  # as the experiment flew it (flown_network)
-            # the values are checked by FlightLevels, which names the field
-            net = levelled(net, cfg["levels"], cfg.get("level_spacing_m", DEFAULT_LEVEL_SPACING_M))
+        levels = (cfg.get("levels"), cfg.get("level_spacing_m", DEFAULT_LEVEL_SPACING_M))
         wind: Wind = ConstantWind(float(cfg["wind_speed_mps"]), float(cfg["wind_from_deg"]))
         by_planner = data.plans
         plans = [p for group in by_planner.values() for p in group]
@@ -170,11 +168,15 @@ def load_input(
             )
         scale = 1.0 if distance_scale is None else distance_scale
         net = net.scaled(scale) if scale != 1.0 else net
-        planned_levels = None if context is None else context.get("levels")
-        if isinstance(planned_levels, dict):  # the plans were made with flight levels
-            # the values are checked by FlightLevels, which names the field
-            spacing = planned_levels.get("spacing_m", DEFAULT_LEVEL_SPACING_M)
-            net = levelled(net, planned_levels.get("count"), spacing)
+        planned = context.get("levels") if context is not None else None
+        levels = (
+            (planned.get("count"), planned.get("spacing_m", DEFAULT_LEVEL_SPACING_M))
+            if isinstance(planned, dict)
+            else (None, DEFAULT_LEVEL_SPACING_M)
+        )
+    # the network as the plans flew it, with their flight levels (checked by FlightLevels,
+    # which names a bad count or spacing)
+    net = levelled(net, *levels)
     names = sorted({str(p.get("planner")) for p in plans})
     if planner_name is not None:
         if planner_name not in names:
