@@ -2,23 +2,29 @@
 
 For each database (SQLite file, PostgreSQL on 127.0.0.1:5432) a fresh database is made and
 ``skyroute serve --workers 2`` started on a free loopback port; then for 1, 4 and 16
-concurrent clients (threads, one HTTP connection each) a seeded stream of deliveries on the
-embedded network is booked, and on PostgreSQL pgbench runs one booking's transaction
-(:data:`PGBENCH_SCRIPT`) on a fresh database with the same schema, with as many clients, in
-the same run: the ratio is the share of what the database allows that the service reaches.
+concurrent clients (threads, one keep-alive connection each) a seeded stream of deliveries on
+the embedded network is booked (200, 400 and 800 bookings; 60, 120 and 240 with ``--quick``),
+and on PostgreSQL pgbench runs one booking's transaction (:data:`PGBENCH_SCRIPT`) on a fresh
+database with the same schema, with as many clients, in the same run: the ratio is the share
+of what the database allows that the service reaches.
+
 The server's CPU per booking is the CPU time of its processes over the run (``/proc``) divided
-by the bookings; the client's is this process's CPU time over the run (the load generator, on
-the same cores) divided by the bookings. Bounded: a fixed number of bookings per run, a time
-limit per client, a fixed pgbench duration. Each database is served twice, with airspace
-reservations on (bookings planned around the booked flights, their legs and intervals
-written) and off
-(``--no-airspace``, pads only), so the two rows of a client count compare the cost of the
-airspace in the same run. The in-process line plans and commits a stream in one process against an
-in-memory calendar (:func:`skyroute.simulation.simulator.commit`), with the same planner.
+by the bookings; the client's is this process's CPU time over the run divided by the bookings.
+The load generator shares the server's cores, as pgbench (a C program) shares the database's,
+so it is kept light: ``http.client`` on bodies encoded beforehand, connections opened before
+the clock starts (about 0.25 ms of CPU per booking; httpx cost 1.3-3.8 ms). Bounded: a fixed
+number of bookings per run, a time limit per client, a fixed pgbench duration. Each database
+is served twice, with airspace reservations on (bookings planned around the booked flights,
+their legs and intervals written) and off (``--no-airspace``, pads only), so the two rows of
+a client count compare the cost of the airspace in the same run. The in-process line plans
+and commits a stream in one process against an in-memory calendar
+(:func:`skyroute.simulation.simulator.commit`), with the same planner.
 """
 
 from __future__ import annotations
 
+import http.client
+import json
 import os
 import signal
 import socket
@@ -138,43 +144,62 @@ def _serve(db_url: str, log: Path, airspace: bool = True) -> tuple[subprocess.Po
 def _load(
     url: str, token: str, bodies: list[dict[str, Any]], clients: int, prefix: str = "b"
 ) -> dict[str, Any]:
-    """Send every body once, from ``clients`` threads; latencies and server timings."""
+    """Send every body once, from ``clients`` threads; latencies and server timings.
+
+    Each thread holds one keep-alive connection (``http.client``, the lightest client in the
+    standard library: the load generator shares the server's cores, so its CPU counts against
+    the service), opened before the clock starts; the requests are encoded beforehand.
+    """
     lock = threading.Lock()
-    queue = list(enumerate(bodies))
+    host, port = url.removeprefix("http://").split(":")
+    queue = [(json.dumps(body).encode(), f"{prefix}{k}") for k, body in enumerate(bodies)][::-1]
     latency: list[float] = []
     parts: dict[str, list[float]] = {}
     statuses: dict[int, int] = {}
+    ready = threading.Barrier(clients + 1)
     stop_at = time.monotonic() + 300
 
     def worker() -> None:
-        headers = {"Authorization": f"Bearer {token}"}
-        with httpx.Client(base_url=url, headers=headers, timeout=60) as c:
+        conn = http.client.HTTPConnection(host, int(port), timeout=60)
+        conn.connect()
+        ready.wait()
+        try:
             while time.monotonic() < stop_at:
                 with lock:
                     if not queue:
                         return
-                    k, body = queue.pop()
-                key = {"Idempotency-Key": f"{prefix}{k}"}
+                    data, key = queue.pop()
+                headers = {
+                    "Authorization": f"Bearer {token}",
+                    "Content-Type": "application/json",
+                    "Idempotency-Key": key,
+                }
                 for _ in range(20):  # 503: retried with the same key
                     t = time.perf_counter()
-                    r = c.post("/v1/bookings", json=body, headers=key)
+                    conn.request("POST", "/v1/bookings", data, headers)
+                    r = conn.getresponse()
+                    r.read()
                     dt = time.perf_counter() - t
-                    if r.status_code != 503:
+                    if r.status != 503:
                         break
+                timing = r.getheader("server-timing", "")
                 with lock:
-                    statuses[r.status_code] = statuses.get(r.status_code, 0) + 1
-                    if r.status_code == 201:
+                    statuses[r.status] = statuses.get(r.status, 0) + 1
+                    if r.status == 201:
                         latency.append(dt)
-                        for item in r.headers.get("server-timing", "").split(","):
+                        for item in timing.split(","):
                             name, _, dur = item.strip().partition(";dur=")
                             if dur:
                                 parts.setdefault(name, []).append(float(dur))
+        finally:
+            conn.close()
 
     threads = [threading.Thread(target=worker) for _ in range(clients)]
-    cpu0 = time.process_time()  # this process does nothing else meanwhile
-    t0 = time.perf_counter()
     for th in threads:
         th.start()
+    ready.wait()  # every connection open
+    cpu0 = time.process_time()  # this process does nothing else meanwhile
+    t0 = time.perf_counter()
     for th in threads:
         th.join()
     wall = time.perf_counter() - t0
@@ -268,10 +293,10 @@ def _loads(loads: tuple[float, float, float]) -> str:
 def run(quick: bool = False, airspace: tuple[bool, ...] = (True, False)) -> str:
     """The service table against pgbench (see the module docstring), each database served
     with airspace reservations on and off (``airspace``), pgbench run once per client count."""
-    per_run = 60 if quick else 200
+    per_client = {1: 60, 4: 120, 16: 240} if quick else {1: 200, 4: 400, 16: 800}
     bench_s = 5 if quick else 10
     load_before = os.getloadavg()
-    base_rate, base_ms = _in_process(_stream(per_run, seed=11))
+    base_rate, base_ms = _in_process(_stream(per_client[1], seed=11))
     rows = []
     with tempfile.TemporaryDirectory() as tmp_dir:
         tmp = Path(tmp_dir)
@@ -286,6 +311,7 @@ def run(quick: bool = False, airspace: tuple[bool, ...] = (True, False)) -> str:
                 try:
                     _load(base, token, _stream(6, seed=99), 2, prefix="warm")
                     for k, clients in enumerate((1, 4, 16)):
+                        per_run = per_client[clients]
                         bodies = _stream(per_run, seed=11 + k)
                         cpu0 = _cpu_s(proc.pid)
                         out = _load(base, token, bodies, clients, prefix=f"c{clients}-")

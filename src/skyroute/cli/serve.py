@@ -127,6 +127,20 @@ def require_service() -> None:
     help="Seconds between two booked drones on a corridor, station or crossing.",
 )
 @click.option(
+    "--pool-size",
+    type=click.IntRange(1, 1000),
+    default=5,
+    show_default=True,
+    help="Database connections each worker keeps open (at least --threads).",
+)
+@click.option(
+    "--threads",
+    type=click.IntRange(1, 1000),
+    default=2,
+    show_default=True,
+    help="Threads per worker for blocking work (token checks, bookings, reads).",
+)
+@click.option(
     "--airspace/--no-airspace",
     default=True,
     show_default=True,
@@ -162,6 +176,8 @@ def serve(
     release_tolerance: float,
     lead_time: float,
     headway_s: float,
+    pool_size: int,
+    threads: int,
     airspace: bool,
     levels: int | None,
     level_spacing_m: float,
@@ -200,6 +216,8 @@ def serve(
         release_tolerance_s=release_tolerance,
         lead_time_s=lead_time,
         headway_s=headway_s,
+        pool_size=pool_size,
+        threads=threads,
         airspace=airspace,
         levels=levels,
         level_spacing_m=level_spacing_m,

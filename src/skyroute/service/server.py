@@ -9,6 +9,13 @@ dies, forwards ``SIGTERM``/``SIGINT`` to them, and prints the ready line once ev
 started. Each worker watches its master and stops when the master is gone (even after
 ``kill -9``), so the port is free for a restart.
 
+With several workers the master alone accepts connections, and hands each to the next worker in
+turn over a Unix socket (``SCM_RIGHTS``), so the workers share the connections evenly. Left to
+the kernel, a listening socket shared by the workers gave one of two workers 13-14 of 16
+keep-alive connections (the first to wake takes all that are waiting): one core did most of
+the work while the other idled (docs/benchmarks.md). A connection costs the master one accept
+and one message; its requests never pass through the master.
+
 Every connection gets a read timeout for its request head (:func:`guarded_protocol`); the body's
 timeout and size limit are the :class:`~skyroute.service.guard.RequestGuard`'s.
 """
@@ -16,7 +23,9 @@ timeout and size limit are the :class:`~skyroute.service.guard.RequestGuard`'s.
 from __future__ import annotations
 
 import asyncio
+import collections
 import contextlib
+import gc
 import logging
 import os
 import select
@@ -43,6 +52,12 @@ LOG = logging.getLogger("skyroute.service")
 
 MASTER_POLL_S = 0.5
 """How often a worker checks that its master is alive [s]."""
+
+TOOK = b"+"
+"""A worker's message to its master, once per connection received: it holds it now."""
+
+MAX_WAITING = 1024
+"""Connections the master holds while no worker is ready; more are closed."""
 
 
 def http_protocol() -> type[H11Protocol] | type[HttpToolsProtocol]:
@@ -92,16 +107,66 @@ def guarded_protocol(
 
 
 class _Server(uvicorn.Server):
-    """uvicorn's server, calling ``on_ready`` once it accepts connections."""
+    """uvicorn's server, calling ``on_ready`` once it accepts connections.
 
-    def __init__(self, config: uvicorn.Config, on_ready: Callable[[], None]) -> None:
+    With ``handoff`` (a Unix socket from the master) it listens on no socket of its own and
+    serves the connections the master sends over ``handoff`` instead.
+    """
+
+    def __init__(
+        self,
+        config: uvicorn.Config,
+        on_ready: Callable[[], None],
+        handoff: socket.socket | None = None,
+    ) -> None:
         super().__init__(config)
         self.on_ready = on_ready
+        self.handoff = handoff
+        self.taking: set[asyncio.Task[Any]] = set()
 
     async def startup(self, sockets: list[socket.socket] | None = None) -> None:
-        await super().startup(sockets)
+        await super().startup([] if self.handoff is not None else sockets)
+        if self.started and self.handoff is not None:
+            self.handoff.setblocking(False)
+            asyncio.get_running_loop().add_reader(self.handoff.fileno(), self._take)
         if self.started:
             self.on_ready()
+
+    def _take(self) -> None:
+        """Serve every connection the master has sent (called when ``handoff`` is readable)."""
+        assert self.handoff is not None
+        loop = asyncio.get_running_loop()
+        while True:
+            try:
+                data, fds, _flags, _addr = socket.recv_fds(self.handoff, 16, 16)
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError:
+                data, fds = b"", []
+            if not data:  # the master is gone: _watch_master stops this worker
+                loop.remove_reader(self.handoff.fileno())
+                return
+            with contextlib.suppress(OSError):  # before a byte is read: see _Master._drop
+                self.handoff.send(TOOK * len(fds))
+            for fd in fds:
+                conn = socket.socket(fileno=fd)
+                conn.setblocking(False)
+                task = loop.create_task(loop.connect_accepted_socket(self._protocol, conn))
+                self.taking.add(task)  # held until the protocol is made
+                task.add_done_callback(self.taking.discard)
+
+    def _protocol(self) -> asyncio.Protocol:
+        """A connection's protocol, made as uvicorn's own server makes it."""
+        config = self.config
+        return config.http_protocol_class(  # type: ignore[call-arg]
+            config=config, server_state=self.server_state, app_state=self.lifespan.state
+        )
+
+    async def shutdown(self, sockets: list[socket.socket] | None = None) -> None:
+        if self.handoff is not None:  # take no more connections
+            with contextlib.suppress(ValueError, OSError):
+                asyncio.get_running_loop().remove_reader(self.handoff.fileno())
+        await super().shutdown(sockets)
 
 
 def listening_socket(host: str, port: int) -> socket.socket:
@@ -130,11 +195,14 @@ def listening_socket(host: str, port: int) -> socket.socket:
 def _run_worker(
     settings: ServiceSettings,
     planning: Any,
-    sock: socket.socket,
+    sock: socket.socket | None,
     log_level: str,
     on_ready: Callable[[], None],
+    handoff: socket.socket | None = None,
 ) -> None:
+    """Serve ``sock``, or (None) the connections the master sends over ``handoff``."""
     app = create_app(settings, planning)
+    _freeze_heap()
     config = uvicorn.Config(
         app,
         log_level=log_level,
@@ -143,7 +211,20 @@ def _run_worker(
         timeout_keep_alive=max(1, round(settings.idle_timeout_s)),
         lifespan="on",
     )
-    _Server(config, on_ready).run(sockets=[sock])
+    _Server(config, on_ready, handoff).run(sockets=None if sock is None else [sock])
+
+
+def _freeze_heap() -> None:
+    """Move every object alive now out of the garbage collector's reach (``gc.freeze``).
+
+    The loaded network, prices, compiled kernels and the app are some 200,000 objects that
+    live as long as the process; a full collection walks them all (85-95 ms on an idle
+    machine, measured), stalling every request of the worker meanwhile. Frozen, collections
+    only walk what requests allocate, and a forked worker does not write to (and so copy)
+    the pages its master loaded.
+    """
+    gc.collect()
+    gc.freeze()
 
 
 def _watch_master(master_pid: int) -> None:
@@ -180,6 +261,7 @@ def serve(
         Called once every worker accepts connections.
     """
     planning = prepare(settings)
+    _freeze_heap()
     sock = listening_socket(host, port)
     if workers == 1:
         _run_worker(settings, planning, sock, log_level, on_ready)
@@ -188,7 +270,8 @@ def serve(
 
 
 class _Master:
-    """Forks the workers, restarts one that dies, and stops them all on a signal."""
+    """Forks the workers, hands them the connections in turn, restarts one that dies, and
+    stops them all on a signal."""
 
     def __init__(
         self,
@@ -204,31 +287,47 @@ class _Master:
         self.workers = workers
         self.log_level = log_level
         self.children: set[int] = set()
+        self.channels: dict[int, socket.socket] = {}
+        """Each worker's Unix socket, by pid: connections go down it, "ready" comes up."""
+        self.ready: list[int] = []
+        """Workers that accept connections, in the order they get the next ones."""
+        self.pending: dict[int, collections.deque[socket.socket]] = {}
+        """Connections sent to each worker that it has not said it took, oldest first."""
+        self.waiting: collections.deque[socket.socket] = collections.deque()
+        """Connections accepted while no worker could take them."""
+        self.started = 0
         self.stopping = False
-        self.ready_r, self.ready_w = os.pipe()
 
     def _fork(self) -> None:
         master = os.getpid()
+        ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
         pid = os.fork()
         if pid:
+            theirs.close()
+            ours.setblocking(False)
             self.children.add(pid)
+            self.channels[pid] = ours
+            self.pending[pid] = collections.deque()
             return
         code = 0
         try:
-            os.close(self.ready_r)
+            ours.close()
+            for other in self.channels.values():
+                other.close()
+            self.sock.close()  # only the master accepts; the port is free once it is gone
             signal.signal(signal.SIGTERM, signal.SIG_DFL)
             signal.signal(signal.SIGINT, signal.SIG_DFL)
             threading.Thread(target=_watch_master, args=(master,), daemon=True).start()
-            _run_worker(self.settings, self.planning, self.sock, self.log_level, self._started)
+
+            def started() -> None:
+                theirs.send(b"ready")
+
+            _run_worker(self.settings, self.planning, None, self.log_level, started, theirs)
         except BaseException:  # a worker never returns into the master's code
             LOG.exception("worker %d failed", os.getpid())
             code = 1
         finally:
             os._exit(code)
-
-    def _started(self) -> None:
-        """In a worker: tell the master this worker accepts connections."""
-        os.write(self.ready_w, b"1")
 
     def _stop(self, signum: int, _frame: Any) -> None:
         self.stopping = True
@@ -240,21 +339,97 @@ class _Master:
         """Serve until a signal; returns once every worker has exited."""
         signal.signal(signal.SIGTERM, self._stop)
         signal.signal(signal.SIGINT, self._stop)
+        self.sock.setblocking(False)
         for _ in range(self.workers):
             self._fork()
-        started = 0
         while self.children:
-            if started < self.workers:
-                with contextlib.suppress(InterruptedError):
-                    readable, _, _ = select.select([self.ready_r], [], [], 0.2)
-                    if readable:
-                        started += len(os.read(self.ready_r, 64))
-                        if started >= self.workers:
-                            on_ready()
-            else:
-                time.sleep(0.2)
+            watched = list(self.channels.values())
+            if self.ready and not self.stopping:
+                watched.append(self.sock)
+            with contextlib.suppress(InterruptedError):
+                readable, _, _ = select.select(watched, [], [], 0.2)
+                for ready in readable:
+                    if ready is self.sock:
+                        self._hand_over()
+                    else:
+                        self._hear(ready, on_ready)
             self._reap()
         self.sock.close()
+
+    def _hear(self, channel: socket.socket, on_ready: Callable[[], None]) -> None:
+        """A worker's message: it is ready, it took connections, or (end of file) it is gone."""
+        pid = next(p for p, c in self.channels.items() if c is channel)
+        try:
+            message = channel.recv(64)
+        except (BlockingIOError, InterruptedError):
+            return
+        except OSError:
+            message = b""
+        if not message:
+            self._drop(pid)
+        elif message.startswith(TOOK):
+            for _ in range(len(message)):  # the worker holds them: close the master's copies
+                if self.pending[pid]:
+                    self.pending[pid].popleft().close()
+        elif pid not in self.ready:
+            self.ready.append(pid)
+            self.started += 1
+            if self.started == self.workers:
+                on_ready()
+            while self.waiting and self._send(self.waiting[0]):
+                self.waiting.popleft()
+
+    def _hand_over(self) -> None:
+        """Accept every waiting connection and send each to the next ready worker."""
+        for _ in range(256):
+            try:
+                conn, _addr = self.sock.accept()
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError as error:  # out of descriptors, say: leave it in the backlog
+                LOG.warning("accept failed: %s", error)
+                return
+            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            if not self._send(conn):
+                self._hold(conn)
+
+    def _send(self, conn: socket.socket) -> bool:
+        """Send ``conn`` to the next ready worker that takes it; the master keeps its copy
+        until the worker says it took it (see :meth:`_drop`)."""
+        for _turn in range(len(self.ready)):
+            pid = self.ready.pop(0)
+            self.ready.append(pid)
+            try:
+                socket.send_fds(self.channels[pid], [b"c"], [conn.fileno()])
+            except (BlockingIOError, InterruptedError):
+                continue  # that worker is behind: the next one takes it
+            except OSError:
+                self._drop(pid)
+                continue
+            self.pending[pid].append(conn)
+            return True
+        return False
+
+    def _hold(self, conn: socket.socket) -> None:
+        """Keep ``conn`` until a worker is ready (its request waits in the socket)."""
+        if len(self.waiting) >= MAX_WAITING:
+            LOG.warning("no worker can take a connection; it is closed")
+            conn.close()
+        else:
+            self.waiting.append(conn)
+
+    def _drop(self, pid: int) -> None:
+        """Send nothing more to worker ``pid`` (it has exited or is exiting), and hand the
+        connections it had not taken yet to the others: nothing of them has been read, so
+        another worker serves them as if they had just arrived."""
+        if pid in self.ready:
+            self.ready.remove(pid)
+        channel = self.channels.pop(pid, None)
+        if channel is not None:
+            channel.close()
+        for conn in self.pending.pop(pid, ()):
+            if not self._send(conn):
+                self._hold(conn)
 
     def _reap(self) -> None:
         while self.children:
@@ -266,6 +441,7 @@ class _Master:
             if pid == 0:
                 return
             self.children.discard(pid)
+            self._drop(pid)
             if not self.stopping:
                 LOG.warning("worker %d exited (status %d); starting another", pid, status)
                 time.sleep(0.5)

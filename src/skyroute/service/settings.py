@@ -72,7 +72,12 @@ class ServiceSettings:
     retry_after_s
         ``Retry-After`` of a 503 while the database is unreachable [s].
     pool_size
-        Database connections each worker keeps open (as many again under a burst).
+        Database connections each worker keeps open (as many again may be opened under a
+        burst); at least ``threads``.
+    threads
+        Threads each worker runs its blocking work in (token checks, bookings, reads); more
+        requests wait their turn on the event loop. A worker is one interpreter: threads
+        beyond two only contend for its lock, which cost CPU and latency (docs/benchmarks.md).
     headway_s
         Headway between two booked drones [s] (docs/model.md, airspace).
     airspace
@@ -104,6 +109,7 @@ class ServiceSettings:
     lead_time_s: float = 600.0
     retry_after_s: int = 5
     pool_size: int = 5
+    threads: int = 2
     headway_s: float = DEFAULT_HEADWAY_S
     airspace: bool = True
     levels: int | None = None
@@ -135,9 +141,13 @@ class ServiceSettings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValidationError(f"{name}: got {value!r}, expected a finite number >= 0")
-        for name in ("max_body_bytes", "retry_after_s", "pool_size"):
+        for name in ("max_body_bytes", "retry_after_s", "pool_size", "threads"):
             if getattr(self, name) < 1:
                 raise ValidationError(f"{name}: got {getattr(self, name)!r}, expected >= 1")
+        if self.threads > self.pool_size:
+            raise ValidationError(
+                f"threads: got {self.threads!r}, expected at most pool_size ({self.pool_size})"
+            )
         if self.max_attempts < 1:
             raise ValidationError(f"max_attempts: got {self.max_attempts!r}, expected >= 1")
         if self.static_dir is not None and not Path(self.static_dir).is_dir():
