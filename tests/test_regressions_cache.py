@@ -124,6 +124,17 @@ def test_with_calendar_shares_prices_but_not_pads(m100) -> None:
     assert waited.stops[0].charge_start_s == 9000.0
 
 
+def test_with_calendar_shares_the_memo_and_a_changed_wind_does_not_reach_it(m100) -> None:
+    net = _line()
+    ctx = Context(net, m100)
+    assert ctx.memo("k", lambda: 1) == 1
+    other = ctx.with_calendar(MemoryPadCalendar.for_network(net.pads))
+    assert other.memo("k", lambda: 2) == 1  # computed once, for every booking's context
+    other.wind = ConstantWind(5.0, 90.0)  # a context of another wind starts afresh ...
+    assert other.memo("k", lambda: 3) == 3
+    assert ctx.memo("k", lambda: 4) == 1  # ... and leaves the shared memo as it was
+
+
 def test_memoised_lower_bound_is_keyed_by_payload_and_wind(m100) -> None:
     from skyroute.planners._bounds import least_energy_per_metre
 

@@ -172,13 +172,14 @@ class Context:
     def with_calendar(
         self, calendar: PadCalendar, airspace: AirspaceCalendar | None = None
     ) -> Context:
-        """The same context over other calendars (sharing the price cache, which depends on
-        neither the pads nor the booked flights)."""
+        """The same context over other calendars (sharing the price cache and the memo, which
+        depend on neither the pads nor the booked flights)."""
         other = Context(
             self.network, self.drone, self.wind, calendar, self.hover_while_waiting, airspace
         )
         object.__setattr__(other, "_prices", self._prices)
         object.__setattr__(other, "_single", self._single)
+        object.__setattr__(other, "_memo", self._memo)
         return other
 
 

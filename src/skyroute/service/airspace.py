@@ -85,6 +85,13 @@ def interval_rows(
     return rows
 
 
+INSERT_LEGS = insert(AirspaceLeg)
+"""Booked leg rows (Core; built once)."""
+
+INSERT_INTERVALS = insert(AirspaceInterval)
+"""Airspace interval rows (Core; built once)."""
+
+
 class DatabaseAirspace:
     """A snapshot of the booked flights, and the legs a new booking adds to it.
 
@@ -181,8 +188,8 @@ class DatabaseAirspace:
             intervals += interval_rows(net, cal.crossings, cal.headway_s, owner, k, d0, d1)
         if legs:
             conn = session.connection()  # Core statements, not the ORM's bulk path
-            conn.execute(insert(AirspaceLeg), legs)
-            conn.execute(insert(AirspaceInterval), intervals)
+            conn.execute(INSERT_LEGS, legs)
+            conn.execute(INSERT_INTERVALS, intervals)
         self._new.clear()
         return len(legs)
 

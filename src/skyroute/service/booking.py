@@ -25,8 +25,8 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
 
+from sqlalchemy import bindparam, insert, select, update
 from sqlalchemy import exc as sa_exc
-from sqlalchemy import insert, select, update
 from sqlalchemy.orm import Session, selectinload, sessionmaker
 
 from skyroute.errors import SkyrouteError, ValidationError
@@ -137,13 +137,20 @@ def _conflict_kind(error: sa_exc.DBAPIError) -> str:
     return ""
 
 
+KEY_PROBE = select(Booking.id).where(
+    Booking.operator_id == bindparam("operator_id"), Booking.idempotency_key == bindparam("key")
+)
+"""Whether the operator has a booking of an Idempotency-Key (built once, not per request)."""
+
+INSERT_BOOKING = insert(Booking)
+"""A booking's row (Core; built once)."""
+
+
 def _find_by_key(session: Session, operator_id: int, key: str) -> Booking | None:
     """The operator's booking made with Idempotency-Key ``key``, if any (a Core probe first:
     most keys are new, and loading through the ORM costs more CPU than the query)."""
-    probe = select(Booking.id).where(
-        Booking.operator_id == operator_id, Booking.idempotency_key == key
-    )
-    if session.connection().execute(probe).first() is None:
+    params = {"operator_id": operator_id, "key": key}
+    if session.connection().execute(KEY_PROBE, params).first() is None:
         return None
     return session.scalar(
         select(Booking)
@@ -376,7 +383,7 @@ def write_booking(
     values = {c.key: getattr(booking, c.key) for c in Booking.__table__.columns}
     # Core statements on the session's connection: the ORM's bulk path costs more CPU than
     # the database's work for these few rows.
-    session.connection().execute(insert(Booking), [values])
+    session.connection().execute(INSERT_BOOKING, [values])
     rows = calendar.write(session)
     booking.reservations = [PadReservation(**row) for row in rows]
     if airspace is not None:

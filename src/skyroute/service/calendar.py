@@ -29,6 +29,10 @@ from skyroute.service.tables import PadReservation
 LOG = logging.getLogger("skyroute.service")
 
 
+INSERT_RESERVATIONS = insert(PadReservation)
+"""Reservation rows (Core; built once)."""
+
+
 class DatabasePadCalendar:
     """The pad calendar of a snapshot of the reservations table.
 
@@ -173,7 +177,7 @@ class DatabasePadCalendar:
             raise ValueError("session: needed to write the reservations")
         rows = self.pending()
         if rows:
-            target.connection().execute(insert(PadReservation), rows)  # Core, not the ORM's
+            target.connection().execute(INSERT_RESERVATIONS, rows)  # Core, not the ORM's
         if self._released:
             released = PadReservation.id.in_(self._released)
             target.connection().execute(

@@ -12,7 +12,7 @@ import hmac
 import secrets
 import time
 
-from sqlalchemy import select
+from sqlalchemy import bindparam, select
 from sqlalchemy.orm import Session
 
 from skyroute.errors import ValidationError
@@ -85,18 +85,22 @@ def revoke_tokens(
     return len(rows)
 
 
+ACTIVE_TOKEN = (
+    select(Token.token_hash, Token.operator_id, Operator.name, Token.admin)
+    .join(Operator, Operator.id == Token.operator_id)
+    .where(Token.token_hash == bindparam("digest"), Token.revoked_s.is_(None))
+)
+"""The active token of a hash and its operator, built once: a Core statement, not the ORM's,
+and not rebuilt per request (building it cost more CPU than running it)."""
+
+
 def authenticate(session: Session, token: str) -> tuple[int, str, bool] | None:
     """``(operator id, operator name, admin)`` of the active token ``token``, or None.
 
     One query (an index probe by hash, joined to the operator), no ORM objects.
     """
     digest = hash_token(token)
-    query = (
-        select(Token.token_hash, Token.operator_id, Operator.name, Token.admin)
-        .join(Operator, Operator.id == Token.operator_id)
-        .where(Token.token_hash == digest, Token.revoked_s.is_(None))
-    )
-    row = session.connection().execute(query).first()  # Core: no ORM compile step
+    row = session.connection().execute(ACTIVE_TOKEN, {"digest": digest}).first()
     # The lookup is by hash; compare again in constant time anyway.
     if row is None or not hmac.compare_digest(row[0], digest):
         return None
