@@ -14,6 +14,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
+from sqlalchemy import Connection, Engine
 from sqlalchemy.orm import Session, sessionmaker
 
 from skyroute.errors import ValidationError
@@ -391,11 +392,13 @@ def test_without_airspace_a_booking_holds_no_airspace(factory, grid_path, tmp_pa
 
 # ------------------------------------------------------------------ racing bookings
 class _Racing:
-    """A session factory that runs ``rival(k)`` just before the ``k``-th session it opens.
+    """A session factory that runs ``rival(k)`` just before the ``k``-th session or read
+    connection it opens.
 
-    :func:`book` opens one session to read the calendar and one to write, so the write of
-    attempt ``n`` is session ``2 n``: a rival booked there commits after the snapshot was
-    read and before the write, the race of two workers booking at once.
+    :func:`book` opens one read (a session on SQLite, a connection of ``kw["bind"]`` behind
+    a mirror) and one session to write, so the write of attempt ``n`` is the ``2 n``-th: a
+    rival booked there commits after the snapshot was read and before the write, the race of
+    two workers booking at once.
     """
 
     def __init__(self, factory: sessionmaker[Session],
@@ -403,11 +406,27 @@ class _Racing:
         self.factory = factory
         self.rival = rival
         self.opened = 0
+        self.kw = {**factory.kw, "bind": _RacingBind(factory.kw["bind"], self._open)}
 
-    def __call__(self, **kw: object) -> Session:
+    def _open(self) -> None:
         self.opened += 1
         self.rival(self.opened)
+
+    def __call__(self, **kw: object) -> Session:
+        self._open()
         return self.factory(**kw)  # type: ignore[arg-type]
+
+
+class _RacingBind:
+    """An engine whose ``connect`` first calls ``hook``."""
+
+    def __init__(self, engine: Engine, hook: Callable[[], None]) -> None:
+        self.engine = engine
+        self.hook = hook
+
+    def connect(self) -> Connection:
+        self.hook()
+        return self.engine.connect()
 
 
 def _held(booking: Booking) -> list[tuple[str, int, float, float]]:

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
 
-from sqlalchemy import bindparam, insert, select, update
+from sqlalchemy import Connection, bindparam, insert, select, update
 from sqlalchemy import exc as sa_exc
 from sqlalchemy.orm import Session, selectinload, sessionmaker
 
@@ -34,7 +34,7 @@ from skyroute.model.plan import Plan
 from skyroute.model.request import Request
 from skyroute.service.airspace import DatabaseAirspace
 from skyroute.service.calendar import DatabasePadCalendar
-from skyroute.service.db import read_session, write_session
+from skyroute.service.db import read_connection, read_session, write_session
 from skyroute.service.mirror import CalendarMirror
 from skyroute.service.planning import Order, PlanningState
 from skyroute.service.tables import AirspaceInterval, AirspaceLeg, Booking, PadReservation
@@ -146,17 +146,26 @@ INSERT_BOOKING = insert(Booking)
 """A booking's row (Core; built once)."""
 
 
-def _find_by_key(session: Session, operator_id: int, key: str) -> Booking | None:
-    """The operator's booking made with Idempotency-Key ``key``, if any (a Core probe first:
+def _key_used(conn: Connection, operator_id: int, key: str | None) -> bool:
+    """Whether the operator has a booking made with Idempotency-Key ``key`` (a Core probe:
     most keys are new, and loading through the ORM costs more CPU than the query)."""
+    if key is None:
+        return False
     params = {"operator_id": operator_id, "key": key}
-    if session.connection().execute(KEY_PROBE, params).first() is None:
-        return None
-    return session.scalar(
-        select(Booking)
-        .options(selectinload(Booking.reservations))
-        .where(Booking.operator_id == operator_id, Booking.idempotency_key == key)
-    )
+    return conn.execute(KEY_PROBE, params).first() is not None
+
+
+def _find_by_key(factory: sessionmaker[Session], operator_id: int, key: str) -> Booking | None:
+    """The operator's booking made with Idempotency-Key ``key``, if any, with its
+    reservations."""
+    with read_session(factory, snapshot=False) as session:
+        found = session.scalar(
+            select(Booking)
+            .options(selectinload(Booking.reservations))
+            .where(Booking.operator_id == operator_id, Booking.idempotency_key == key)
+        )
+        session.expunge_all()  # kept loaded past the read's rollback
+        return found
 
 
 def _same_order(booking: Booking, order: Order, key: str) -> None:
@@ -227,17 +236,22 @@ def book(
         epoch = -1
         snapshot: tuple[DatabasePadCalendar, DatabaseAirspace | None] | None = None
         try:
-            with read_session(factory, snapshot=False) as session:
-                if idempotency_key is not None:
-                    found = _find_by_key(session, operator_id, idempotency_key)
-                    if found is not None:
-                        _same_order(found, order, idempotency_key)
-                        session.expunge_all()  # kept loaded past the read's rollback
-                        return BookResult(found, False, attempt, spent)
-                if mirror is not None:
-                    mirror.sync(session)
-                else:
-                    snapshot = _read_snapshot(session, state, order, booking_id)
+            if mirror is not None:
+                with read_connection(factory) as conn:
+                    used = _key_used(conn, operator_id, idempotency_key)
+                    if not used:
+                        mirror.sync(conn)
+            else:
+                with read_session(factory, snapshot=False) as session:
+                    used = _key_used(session.connection(), operator_id, idempotency_key)
+                    if not used:
+                        snapshot = _read_snapshot(session, state, order, booking_id)
+            if used:
+                assert idempotency_key is not None
+                found = _find_by_key(factory, operator_id, idempotency_key)
+                assert found is not None  # bookings are cancelled, never deleted
+                _same_order(found, order, idempotency_key)
+                return BookResult(found, False, attempt, spent)
             lap("read")
             if snapshot is not None:
                 calendar, air = snapshot

@@ -23,7 +23,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy import Engine, create_engine, event
+from sqlalchemy import Connection, Engine, create_engine, event
 from sqlalchemy import exc as sa_exc
 from sqlalchemy.engine import URL, make_url
 from sqlalchemy.orm import Session, sessionmaker
@@ -181,6 +181,23 @@ def read_session(factory: sessionmaker[Session], *, snapshot: bool = True) -> It
             yield session
         finally:
             session.rollback()
+
+
+@contextmanager
+def read_connection(factory: sessionmaker[Session]) -> Iterator[Connection]:
+    """A Core connection of ``factory``'s engine for reads whose statements need not agree
+    with each other: on PostgreSQL each runs on its own (autocommit), as in
+    ``read_session(snapshot=False)``, without an ORM session (whose set-up and rollback cost
+    a request about 0.12 ms of CPU per read, measured); rolled back at the end.
+    """
+    engine: Engine = factory.kw["bind"]
+    with engine.connect() as conn:
+        if conn.dialect.name == "postgresql":
+            conn = conn.execution_options(isolation_level="AUTOCOMMIT")
+        try:
+            yield conn
+        finally:
+            conn.rollback()
 
 
 @contextmanager

@@ -12,7 +12,7 @@ from sqlalchemy import Engine
 from sqlalchemy.orm import Session, sessionmaker
 from starlette.concurrency import run_in_threadpool
 
-from skyroute.service.db import read_session
+from skyroute.service.db import read_connection, read_session
 from skyroute.service.mirror import CalendarMirror
 from skyroute.service.planning import PlanningState
 from skyroute.service.security import authenticate
@@ -86,8 +86,8 @@ _bearer = HTTPBearer(auto_error=False, description="A token from 'skyroute token
 
 def principal_of(sessions: sessionmaker[Session], token: str) -> Principal | None:
     """The operator of an active token, or None (blocking: one indexed read)."""
-    with read_session(sessions, snapshot=False) as session:
-        row = authenticate(session, token)
+    with read_connection(sessions) as conn:
+        row = authenticate(conn, token)
         return None if row is None else Principal(*row)
 
 

@@ -40,7 +40,7 @@ from collections import defaultdict
 from collections.abc import Iterable
 from typing import Any
 
-from sqlalchemy import text
+from sqlalchemy import Connection, text
 from sqlalchemy.orm import Session
 
 from skyroute.errors import ValidationError
@@ -186,7 +186,7 @@ class CalendarMirror:
         self._cursor: tuple[int, int] | None = None  # (reservations, legs); None: load all
         self._loaded_s = -math.inf
 
-    def sync(self, session: Session, now_s: float | None = None) -> None:
+    def sync(self, db: Session | Connection, now_s: float | None = None) -> None:
         """Bring the mirror up to the database's committed state (one or two statements).
 
         A thread that waited while another thread's read ran, begun after this call, uses
@@ -195,8 +195,9 @@ class CalendarMirror:
 
         Parameters
         ----------
-        session
-            A session reading with autocommit (each statement its own snapshot).
+        db
+            A connection (or session) reading with autocommit (each statement its own
+            snapshot).
         now_s
             The time [s since the Unix epoch]; None: the clock's.
         """
@@ -214,7 +215,7 @@ class CalendarMirror:
                 "since_s": now - self.horizon_s,
                 "cursor": "0" if cursor is None else str(cursor[0] % XID_WRAP),
             }
-            conn = session.connection()
+            conn = db.connection() if isinstance(db, Session) else db
             res_rows = conn.execute(RESERVATION_ROWS, params).all()
             leg_rows: list[Any] = []
             if self.airspace:

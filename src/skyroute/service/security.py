@@ -12,7 +12,7 @@ import hmac
 import secrets
 import time
 
-from sqlalchemy import bindparam, select
+from sqlalchemy import Connection, bindparam, select
 from sqlalchemy.orm import Session
 
 from skyroute.errors import ValidationError
@@ -94,13 +94,14 @@ ACTIVE_TOKEN = (
 and not rebuilt per request (building it cost more CPU than running it)."""
 
 
-def authenticate(session: Session, token: str) -> tuple[int, str, bool] | None:
+def authenticate(db: Session | Connection, token: str) -> tuple[int, str, bool] | None:
     """``(operator id, operator name, admin)`` of the active token ``token``, or None.
 
     One query (an index probe by hash, joined to the operator), no ORM objects.
     """
     digest = hash_token(token)
-    row = session.connection().execute(ACTIVE_TOKEN, {"digest": digest}).first()
+    conn = db.connection() if isinstance(db, Session) else db
+    row = conn.execute(ACTIVE_TOKEN, {"digest": digest}).first()
     # The lookup is by hash; compare again in constant time anyway.
     if row is None or not hmac.compare_digest(row[0], digest):
         return None
