@@ -146,8 +146,12 @@ class _Server(uvicorn.Server):
             if not data:  # the master is gone: _watch_master stops this worker
                 loop.remove_reader(self.handoff.fileno())
                 return
-            with contextlib.suppress(OSError):  # before a byte is read: see _Master._drop
+            # Said before a byte is read (see _Master._drop), and never dropped: a blocking
+            # send, which the master's ever-open channel takes at once.
+            with contextlib.suppress(OSError):
+                self.handoff.setblocking(True)
                 self.handoff.send(TOOK * len(fds))
+            self.handoff.setblocking(False)
             for fd in fds:
                 conn = socket.socket(fileno=fd)
                 conn.setblocking(False)
@@ -351,8 +355,10 @@ class _Master:
                 for ready in readable:
                     if ready is self.sock:
                         self._hand_over()
-                    else:
+                    elif any(ready is c for c in self.channels.values()):  # not dropped since
                         self._hear(ready, on_ready)
+            while self.waiting and self._send(self.waiting[0]):
+                self.waiting.popleft()
             self._reap()
         self.sock.close()
 
@@ -376,8 +382,6 @@ class _Master:
             self.started += 1
             if self.started == self.workers:
                 on_ready()
-            while self.waiting and self._send(self.waiting[0]):
-                self.waiting.popleft()
 
     def _hand_over(self) -> None:
         """Accept every waiting connection and send each to the next ready worker."""
