@@ -452,3 +452,43 @@ def test_a_station_under_or_over_a_zones_band_is_not_inside_it() -> None:
     assert problems(doc(*three(), zone("Mid", LON + 0.003, LON + 0.005, LAT - 0.001,
                                        LAT + 0.001, upper_limit_m=30))) == [
         "station 'B': lies inside no-fly zone 'Mid'"]
+
+
+HUGE = 10**400
+"""An integer JSON allows and no float holds (``float(HUGE)`` overflows)."""
+
+
+@pytest.mark.parametrize(
+    ("data", "named"),
+    [
+        (doc(*three(), cruise_altitude_m=HUGE), "'cruise_altitude_m'"),
+        (doc(*three(), ground_elevation_m=-HUGE), "'ground_elevation_m'"),
+        (doc(station("A", 0.0, alt=HUGE), *three()[1:]), "'altitude_m'"),
+        (doc({**station("A", 0.0), "geometry": {"type": "Point", "coordinates": [HUGE, 0]}},
+             *three()[1:]), "coordinates"),
+        (doc(*three(), zone("Z", 0.01, 0.02, 0.0, 0.001, lower_limit_m=HUGE)), "'lower_limit_m'"),
+    ],
+)
+def test_integers_too_large_for_a_float_are_refused_by_name(data: Any, named: str) -> None:
+    # Found by the fuzzer: numpy.isfinite raised TypeError on 2**70, math.isfinite
+    # OverflowError on 10**400, instead of the file's own error.
+    found = problems(json.loads(json.dumps(data)))
+    assert any(named in p for p in found), found
+
+
+def test_a_large_integer_that_a_float_holds_is_read() -> None:
+    # 2**70 is past numpy's int64 (numpy.isfinite raised TypeError on it), not past a float.
+    net = network_from_geojson(json.loads(json.dumps(doc(*three(), los_range_m=2**70))))
+    assert net.los_range_m == float(2**70)
+
+
+def test_finite_number_is_false_for_what_no_float_holds() -> None:
+    from skyroute.io._validate import finite_number
+    from skyroute.io.plans_json import plan_number
+
+    for ok in (0, -3, 2.5, 2**70, -(2**1000)):
+        assert finite_number(ok), ok
+    for bad in (True, False, None, "1", float("nan"), float("inf"), HUGE, -HUGE, [1]):
+        assert not finite_number(bad), bad
+    with pytest.raises(ValidationError, match=r"plan 1 depart_s: got 1000.*, expected a finite"):
+        plan_number("plan 1", {"depart_s": HUGE}, "depart_s")

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, TypeGuard
 
 import numpy as np
 import shapely
@@ -13,6 +13,20 @@ from skyroute.errors import ValidationError, show
 from skyroute.model.bounds import MAX_PADS_PER_STATION
 from skyroute.model.geo import LocalProjection
 from skyroute.model.vertical_limits import REFERENCES, VerticalLimits, bands_meet
+
+
+def finite_number(value: Any) -> TypeGuard[int | float]:
+    """Whether ``value`` is an int or a float (not a bool) of finite value.
+
+    An int too large for a float is not: JSON has no size limit on integers, and both
+    ``math.isfinite`` and ``numpy.isfinite`` raise on one (``numpy`` already past 2**63).
+    """
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
 
 
 def feature_label(i: int, props: dict[str, Any]) -> str:
@@ -33,7 +47,7 @@ def check_position(label: str, coords: Any, problems: list[str]) -> tuple[float,
     if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in (lon, lat)):
         problems.append(f"{label}: coordinates {show(coords)}, expected numbers [lon, lat]")
         return None
-    if not (math.isfinite(lon) and math.isfinite(lat)):
+    if not (finite_number(lon) and finite_number(lat)):
         problems.append(f"{label}: coordinates {show(coords)} are not finite")
         return None
     if not -90.0 <= lat <= 90.0 or not -180.0 <= lon <= 180.0:
@@ -58,7 +72,7 @@ def check_station_props(label: str, props: dict[str, Any], problems: list[str]) 
         problems.append(f"{label}: property 'name' is {show(name)}, expected a string")
         ok = False
     alt = props.get("altitude_m")
-    if not isinstance(alt, int | float) or isinstance(alt, bool) or not math.isfinite(alt):
+    if not finite_number(alt):
         problems.append(
             f"{label}: property 'altitude_m' is {show(alt)}, expected a finite number [m]"
         )
@@ -174,11 +188,7 @@ def check_zone_limits(
     ok = True
     for end in ("lower", "upper"):
         value = props.get(f"{end}_limit_m")
-        if value is not None and (
-            not isinstance(value, int | float)
-            or isinstance(value, bool)
-            or not math.isfinite(value)
-        ):
+        if value is not None and not finite_number(value):
             problems.append(
                 f"{label}: property '{end}_limit_m' is {show(value)}, expected a finite number [m] "
                 "or null"

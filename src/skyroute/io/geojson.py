@@ -40,12 +40,7 @@ EMBEDDED = ("sydney-cbd",)
 
 def _number_prop(props: dict[str, Any], key: str, default: float, source: str) -> float:
     value = props.get(key, default)
-    if (
-        not isinstance(value, int | float)
-        or isinstance(value, bool)
-        or not np.isfinite(value)
-        or value < 0
-    ):
+    if not v.finite_number(value) or value < 0:
         raise NetworkFileError(
             source, [f"collection property {key!r} is {show(value)}, expected a finite number >= 0"]
         )
@@ -56,12 +51,7 @@ def _optional_number_prop(props: dict[str, Any], key: str, source: str, lo: floa
     value = props.get(key)
     if value is None:
         return None
-    if (
-        not isinstance(value, int | float)
-        or isinstance(value, bool)
-        or not np.isfinite(value)
-        or value < lo
-    ):
+    if not v.finite_number(value) or value < lo:
         raise NetworkFileError(
             source,
             [f"collection property {key!r} is {value!r}, expected a finite number >= {lo:g}"],

@@ -39,6 +39,7 @@ import shapely
 from shapely.validation import explain_validity
 
 from skyroute.errors import GeozoneFileError, ValidationError
+from skyroute.io._validate import finite_number
 from skyroute.model.vertical_limits import VerticalLimits
 
 CIRCLE_VERTICES = 64
@@ -106,7 +107,7 @@ def circle_lonlat(lon: float, lat: float, radius_m: float) -> shapely.Polygon:
 
 
 def _num(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    return finite_number(value)
 
 
 def _position(where: str, pos: Any) -> tuple[float, float]:

@@ -27,7 +27,6 @@ they are never candidates.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -38,6 +37,7 @@ import numpy as np
 import shapely
 
 from skyroute.errors import ValidationError
+from skyroute.io._validate import finite_number
 from skyroute.io.geozones import ZoneSet, read_zones
 from skyroute.io.osm import DEFAULT_STOREY_HEIGHT_M, DEFAULT_ZONE_CATEGORIES, OsmExtract, read_osm
 from skyroute.model.geo import LocalProjection
@@ -121,7 +121,7 @@ class OsmBuildOptions:
         def finite(label: str, value: float | None, lo: float, strict: bool = False) -> None:
             if value is None:
                 return
-            bad = not isinstance(value, int | float) or not math.isfinite(value)
+            bad = not finite_number(value)
             bad = bad or (value <= lo if strict else value < lo)
             if bad:
                 rel = ">" if strict else ">="

@@ -21,13 +21,13 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from collections.abc import Mapping, Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from skyroute.errors import ValidationError
+from skyroute.io._validate import finite_number
 from skyroute.io.geojson import EMBEDDED
 
 DEFAULT_NETWORK = "sydney-cbd"
@@ -157,7 +157,7 @@ def load_plans_json(path: str | Path) -> list[dict[str, Any]]:
 def plan_number(plan_label: str, leg: Mapping[str, Any], key: str) -> float:
     """``leg[key]`` as a finite float, or an error naming ``plan_label`` and ``key``."""
     value = leg.get(key)
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+    if not finite_number(value):
         raise ValidationError(f"{plan_label} {key}: got {value!r}, expected a finite number")
     return float(value)
 
