@@ -135,6 +135,18 @@ def test_with_calendar_shares_the_memo_and_a_changed_wind_does_not_reach_it(m100
     assert ctx.memo("k", lambda: 4) == 1  # ... and leaves the shared memo as it was
 
 
+def test_the_memo_keeps_its_newest_entries_only(m100, monkeypatch) -> None:
+    from skyroute.model import evaluate as ev
+
+    monkeypatch.setattr(ev, "MEMO_ENTRIES", 3)
+    ctx = Context(_line(), m100)
+    for k in range(5):
+        ctx.memo(k, lambda k=k: k * 10)
+    assert sorted(ctx._memo) == [2, 3, 4]  # the two oldest went
+    assert ctx.memo(4, lambda: -1) == 40
+    assert ctx.memo(0, lambda: -1) == -1
+
+
 def test_memoised_lower_bound_is_keyed_by_payload_and_wind(m100) -> None:
     from skyroute.planners._bounds import least_energy_per_metre
 

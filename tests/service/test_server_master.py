@@ -9,6 +9,7 @@ import gc
 import http.client
 import os
 import signal
+import threading
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -55,6 +56,24 @@ def established(pid: int, port: int) -> int:
 
 
 @contextlib.contextmanager
+def two_workers(tmp_path: Path, grid_path: Path) -> Iterator[tuple[Server, int, int]]:
+    """``skyroute serve --workers 2`` on a fresh SQLite file, and its two workers' pids."""
+    url = f"sqlite:///{tmp_path / 'master.db'}"
+    with Server(url, grid_path, workers=2).start(tmp_path / "server.log") as server:
+        assert server.proc is not None
+        first, second = workers_of(server.proc.pid)
+        yield server, first, second
+
+
+def replacement(master: int, dead: int, alive: int) -> int:
+    """The worker ``master`` forks in place of ``dead`` (waits for it)."""
+    while True:
+        now = workers_of(master)
+        if len(now) == 2 and dead not in now:
+            return next(pid for pid in now if pid != alive)
+
+
+@contextlib.contextmanager
 def connections(port: int, n: int) -> Iterator[list[http.client.HTTPConnection]]:
     """``n`` keep-alive connections, each answered once, closed at the end."""
     conns = []
@@ -73,36 +92,76 @@ def connections(port: int, n: int) -> Iterator[list[http.client.HTTPConnection]]
 
 
 def test_connections_are_shared_evenly_between_the_workers(tmp_path: Path, grid_path: Path) -> None:
-    url = f"sqlite:///{tmp_path / 'even.db'}"
-    with Server(url, grid_path, workers=2).start(tmp_path / "even.log") as server:
+    with two_workers(tmp_path, grid_path) as (server, first, second):
         assert server.proc is not None
-        workers = workers_of(server.proc.pid)
         with connections(server.port, 16):
             # A listening socket shared by the workers gave one of them 13-14 of these.
-            assert sorted(established(pid, server.port) for pid in workers) == [8, 8]
-            assert established(server.proc.pid, server.port) == 0  # the master keeps none
+            assert sorted(established(pid, server.port) for pid in (first, second)) == [8, 8]
+            while established(server.proc.pid, server.port) > 0:
+                pass  # the master closes its copy once it reads the worker's receipt
 
 
 def test_a_killed_worker_is_replaced_and_no_connection_is_lost(
     tmp_path: Path, grid_path: Path
 ) -> None:
-    url = f"sqlite:///{tmp_path / 'replace.db'}"
-    with Server(url, grid_path, workers=2).start(tmp_path / "replace.log") as server:
+    with two_workers(tmp_path, grid_path) as (server, first, second):
         assert server.proc is not None
-        first, second = workers_of(server.proc.pid)
         os.kill(first, signal.SIGKILL)
         # Every new connection is answered meanwhile: none is handed to the dead worker.
         with connections(server.port, 12):
             pass
-        while True:  # the master forks a replacement, which then gets its share
-            now = workers_of(server.proc.pid)
-            if len(now) == 2 and first not in now:
-                new = next(pid for pid in now if pid != second)
-                with connections(server.port, 8):
-                    if established(new, server.port) > 0:  # it is ready
-                        break
+        new = replacement(server.proc.pid, first, second)
+        while True:  # it gets its share once it is ready
+            with connections(server.port, 8):
+                if established(new, server.port) > 0:
+                    break
         with connections(server.port, 8):
             assert established(new, server.port) == 4  # every other connection
+
+
+def test_connections_of_a_worker_that_dies_before_taking_them_are_served_by_another(
+    tmp_path: Path, grid_path: Path
+) -> None:
+    with two_workers(tmp_path, grid_path) as (server, first, second):
+        assert server.proc is not None
+        for pid in (first, second):
+            os.kill(pid, signal.SIGSTOP)  # neither takes what it is sent
+        answers: list[int] = []
+        conns = [http.client.HTTPConnection("127.0.0.1", server.port) for _ in range(4)]
+
+        def ask(conn: http.client.HTTPConnection) -> None:
+            conn.request("GET", "/v1/health")
+            response = conn.getresponse()
+            response.read()
+            answers.append(response.status)
+
+        threads = [threading.Thread(target=ask, args=(conn,)) for conn in conns]
+        try:
+            for thread in threads:
+                thread.start()
+            while established(server.proc.pid, server.port) < 4:
+                pass  # all four handed out (two to each), the master holding its copies
+            os.kill(first, signal.SIGKILL)  # its two go to the second worker, still stopped
+            # A replacement is forked while the second has taken none of them.
+            new = replacement(server.proc.pid, first, second)
+            os.kill(second, signal.SIGCONT)
+            for thread in threads:
+                thread.join()
+            assert answers == [200] * 4  # none lost with the worker that was sent them
+            # The replacement kept no copy of them: the first connection it is handed is
+            # the only one it holds.
+            while True:
+                with connections(server.port, 1):
+                    held = established(new, server.port)
+                    if held > 0:
+                        assert held == 1
+                        break
+        finally:
+            for pid in (first, second):
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(pid, signal.SIGCONT)
+            for conn in conns:
+                conn.close()
 
 
 def test_the_workers_threads_are_bounded_by_the_setting(tmp_path: Path) -> None:

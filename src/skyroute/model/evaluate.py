@@ -8,6 +8,7 @@ fits the whole charge; the battery may never fall below the reserve on arrival a
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Callable, Hashable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -30,6 +31,11 @@ _CACHE_INPUTS = frozenset({"network", "drone", "wind"})
 SOC_TOLERANCE = 1e-9
 """Slack on the reserve check, absorbing rounding in sums of energies (fraction of capacity)."""
 
+
+MEMO_ENTRIES = 1024
+"""Values a context's memo keeps (:meth:`Context.memo`)."""
+
+_MISSING = object()
 
 @dataclass(eq=False)
 class Context:
@@ -159,10 +165,21 @@ class Context:
         )
 
     def memo(self, key: Hashable, compute: Callable[[], Any]) -> Any:
-        """A value that depends only on the network, drone and wind, computed once."""
-        if key not in self._memo:
-            self._memo[key] = compute()
-        return self._memo[key]
+        """A value that depends only on the network, drone and wind, computed once.
+
+        At most :data:`MEMO_ENTRIES` are kept (the oldest goes first): the memo is shared by
+        every context :meth:`with_calendar` makes, for as long as a planning service runs,
+        and its keys hold request values (payloads, endpoints).
+        """
+        memo = self._memo
+        found = memo.get(key, _MISSING)
+        if found is _MISSING:
+            found = compute()
+            if len(memo) >= MEMO_ENTRIES:
+                with contextlib.suppress(KeyError, RuntimeError, StopIteration):
+                    del memo[next(iter(memo))]  # another thread may be at it too
+            memo[key] = found
+        return found
 
     @property
     def airspace_busy(self) -> bool:

@@ -246,12 +246,18 @@ def book(
                     used = _key_used(session.connection(), operator_id, idempotency_key)
                     if not used:
                         snapshot = _read_snapshot(session, state, order, booking_id)
-            if used:
+            found = (
+                _find_by_key(factory, operator_id, idempotency_key)
+                if used and idempotency_key is not None
+                else None
+            )
+            if found is not None:
                 assert idempotency_key is not None
-                found = _find_by_key(factory, operator_id, idempotency_key)
-                assert found is not None  # bookings are cancelled, never deleted
                 _same_order(found, order, idempotency_key)
                 return BookResult(found, False, attempt, spent)
+            if used:  # the row went between the probe and the load (by hand: never deleted)
+                last = "idempotency"
+                continue
             lap("read")
             if snapshot is not None:
                 calendar, air = snapshot

@@ -54,10 +54,16 @@ MASTER_POLL_S = 0.5
 """How often a worker checks that its master is alive [s]."""
 
 TOOK = b"+"
-"""A worker's message to its master, once per connection received: it holds it now."""
+"""A worker's message to its master, once per message received: it holds that connection."""
 
 MAX_WAITING = 1024
-"""Connections the master holds while no worker is ready; more are closed."""
+"""Connections the master holds while no worker can take them; more are closed."""
+
+MAX_PENDING = 256
+"""Connections sent to one worker and not yet taken, beyond which it gets no more."""
+
+RESTART_PAUSE_S = 0.5
+"""Pause before a worker that died is replaced [s] (the others serve meanwhile)."""
 
 
 def http_protocol() -> type[H11Protocol] | type[HttpToolsProtocol]:
@@ -150,7 +156,7 @@ class _Server(uvicorn.Server):
             # send, which the master's ever-open channel takes at once.
             with contextlib.suppress(OSError):
                 self.handoff.setblocking(True)
-                self.handoff.send(TOOK * len(fds))
+                self.handoff.send(TOOK)  # one message, one connection (even if it was lost)
             self.handoff.setblocking(False)
             for fd in fds:
                 conn = socket.socket(fileno=fd)
@@ -299,7 +305,9 @@ class _Master:
         """Connections sent to each worker that it has not said it took, oldest first."""
         self.waiting: collections.deque[socket.socket] = collections.deque()
         """Connections accepted while no worker could take them."""
-        self.started = 0
+        self.restarts: list[float] = []
+        """When to fork a worker in place of one that died (monotonic clock [s])."""
+        self.announced = False
         self.stopping = False
 
     def _fork(self) -> None:
@@ -315,10 +323,15 @@ class _Master:
             return
         code = 0
         try:
+            # Only the master accepts, and each connection belongs to one worker: close every
+            # copy the fork made (a copy kept open here would keep a closed connection open).
             ours.close()
-            for other in self.channels.values():
-                other.close()
-            self.sock.close()  # only the master accepts; the port is free once it is gone
+            self.sock.close()  # the port is free once the master is gone
+            for held in [*self.channels.values(), *self.waiting]:
+                held.close()
+            for queue in self.pending.values():
+                for held in queue:
+                    held.close()
             signal.signal(signal.SIGTERM, signal.SIG_DFL)
             signal.signal(signal.SIGINT, signal.SIG_DFL)
             threading.Thread(target=_watch_master, args=(master,), daemon=True).start()
@@ -347,12 +360,15 @@ class _Master:
         for _ in range(self.workers):
             self._fork()
         while self.children:
-            watched = list(self.channels.values())
+            poller = select.poll()  # no limit on descriptor numbers, unlike select()
+            watched = {c.fileno(): c for c in self.channels.values()}
             if self.ready and not self.stopping:
-                watched.append(self.sock)
+                watched[self.sock.fileno()] = self.sock
+            for fd in watched:
+                poller.register(fd, select.POLLIN)
             with contextlib.suppress(InterruptedError):
-                readable, _, _ = select.select(watched, [], [], 0.2)
-                for ready in readable:
+                for fd, _events in poller.poll(200):
+                    ready = watched[fd]
                     if ready is self.sock:
                         self._hand_over()
                     elif any(ready is c for c in self.channels.values()):  # not dropped since
@@ -360,28 +376,40 @@ class _Master:
             while self.waiting and self._send(self.waiting[0]):
                 self.waiting.popleft()
             self._reap()
+            self._restart()
         self.sock.close()
 
+    def _pid_of(self, channel: socket.socket) -> int:
+        return next(p for p, c in self.channels.items() if c is channel)
+
     def _hear(self, channel: socket.socket, on_ready: Callable[[], None]) -> None:
-        """A worker's message: it is ready, it took connections, or (end of file) it is gone."""
-        pid = next(p for p, c in self.channels.items() if c is channel)
-        try:
-            message = channel.recv(64)
-        except (BlockingIOError, InterruptedError):
-            return
-        except OSError:
-            message = b""
-        if not message:
-            self._drop(pid)
-        elif message.startswith(TOOK):
-            for _ in range(len(message)):  # the worker holds them: close the master's copies
-                if self.pending[pid]:
-                    self.pending[pid].popleft().close()
-        elif pid not in self.ready:
-            self.ready.append(pid)
-            self.started += 1
-            if self.started == self.workers:
-                on_ready()
+        """Every message a worker has sent: it is ready, it took connections, or (at end of
+        file) it is gone."""
+        pid = self._pid_of(channel)
+        while True:
+            try:
+                message = channel.recv(64)
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError:
+                message = b""
+            if not message:
+                self._drop(pid)
+                return
+            if message.startswith(TOOK):
+                self._took(pid, len(message))
+            elif pid not in self.ready:
+                self.ready.append(pid)
+                if len(self.ready) == self.workers and not self.announced:
+                    self.announced = True
+                    on_ready()
+
+    def _took(self, pid: int, n: int) -> None:
+        """Worker ``pid`` holds its ``n`` oldest pending connections: close the master's
+        copies."""
+        for _ in range(n):
+            if self.pending[pid]:
+                self.pending[pid].popleft().close()
 
     def _hand_over(self) -> None:
         """Accept every waiting connection and send each to the next ready worker."""
@@ -399,10 +427,15 @@ class _Master:
 
     def _send(self, conn: socket.socket) -> bool:
         """Send ``conn`` to the next ready worker that takes it; the master keeps its copy
-        until the worker says it took it (see :meth:`_drop`)."""
+        until the worker says it took it (see :meth:`_drop`). A worker with
+        :data:`MAX_PENDING` connections not yet taken is passed over (it is stuck)."""
         for _turn in range(len(self.ready)):
+            if not self.ready:  # every worker was dropped meanwhile
+                break
             pid = self.ready.pop(0)
             self.ready.append(pid)
+            if len(self.pending[pid]) >= MAX_PENDING:
+                continue
             try:
                 socket.send_fds(self.channels[pid], [b"c"], [conn.fileno()])
             except (BlockingIOError, InterruptedError):
@@ -415,7 +448,7 @@ class _Master:
         return False
 
     def _hold(self, conn: socket.socket) -> None:
-        """Keep ``conn`` until a worker is ready (its request waits in the socket)."""
+        """Keep ``conn`` until a worker can take it (its request waits in the socket)."""
         if len(self.waiting) >= MAX_WAITING:
             LOG.warning("no worker can take a connection; it is closed")
             conn.close()
@@ -424,12 +457,21 @@ class _Master:
 
     def _drop(self, pid: int) -> None:
         """Send nothing more to worker ``pid`` (it has exited or is exiting), and hand the
-        connections it had not taken yet to the others: nothing of them has been read, so
+        connections it had not taken to the others: nothing of them has been read, so
         another worker serves them as if they had just arrived."""
         if pid in self.ready:
             self.ready.remove(pid)
         channel = self.channels.pop(pid, None)
         if channel is not None:
+            while True:  # the receipts it sent before it went: those it did take
+                try:
+                    message = channel.recv(64)
+                except OSError:
+                    break
+                if not message:
+                    break
+                if message.startswith(TOOK):
+                    self._took(pid, len(message))
             channel.close()
         for conn in self.pending.pop(pid, ()):
             if not self._send(conn):
@@ -448,5 +490,13 @@ class _Master:
             self._drop(pid)
             if not self.stopping:
                 LOG.warning("worker %d exited (status %d); starting another", pid, status)
-                time.sleep(0.5)
+                self.restarts.append(time.monotonic() + RESTART_PAUSE_S)
+
+    def _restart(self) -> None:
+        """Fork the workers whose restart is due (none once stopping)."""
+        now = time.monotonic()
+        due = [t for t in self.restarts if t <= now]
+        self.restarts = [t for t in self.restarts if t > now]
+        for _ in due:
+            if not self.stopping:
                 self._fork()
