@@ -31,11 +31,12 @@ _CACHE_INPUTS = frozenset({"network", "drone", "wind"})
 SOC_TOLERANCE = 1e-9
 """Slack on the reserve check, absorbing rounding in sums of energies (fraction of capacity)."""
 
-
 MEMO_ENTRIES = 1024
 """Values a context's memo keeps (:meth:`Context.memo`)."""
 
 _MISSING = object()
+"""What :meth:`Context.memo` finds for a key it has not computed."""
+
 
 @dataclass(eq=False)
 class Context:
