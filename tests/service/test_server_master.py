@@ -10,6 +10,7 @@ import http.client
 import os
 import signal
 import threading
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -59,8 +60,13 @@ def established(pid: int, port: int) -> int:
 def two_workers(tmp_path: Path, grid_path: Path) -> Iterator[tuple[Server, int, int]]:
     """``skyroute serve --workers 2`` on a fresh SQLite file, and its two workers' pids."""
     url = f"sqlite:///{tmp_path / 'master.db'}"
-    with Server(url, grid_path, workers=2).start(tmp_path / "server.log") as server:
+    log = tmp_path / "server.log"
+    with Server(url, grid_path, workers=2).start(log) as server:
         assert server.proc is not None
+        # Answers prove one worker ready; the ready line, both (a busy machine starts the
+        # second later, and the master hands connections only to workers that are ready).
+        while "skyroute: ready on" not in log.read_text():
+            time.sleep(0.05)
         first, second = workers_of(server.proc.pid)
         yield server, first, second
 
