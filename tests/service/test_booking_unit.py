@@ -678,14 +678,7 @@ def test_an_error_that_is_no_conflict_is_raised_at_once(factory, near) -> None:
 def pg_factory(pg_database: Callable[[], str]) -> Iterator[sessionmaker[Session]]:
     """A fresh PostgreSQL database with operators 1 and 2 (the mirror reads PostgreSQL's
     transaction ids)."""
-    engine = make_engine(pg_database(), busy_timeout_s=2.0)
-    upgrade(engine)
-    sessions = sessionmaker(engine, expire_on_commit=False)
-    with write_session(sessions) as session:
-        session.add_all([Operator(id=1, name="one", created_s=0.0),
-                         Operator(id=2, name="two", created_s=0.0)])
-    yield sessions
-    engine.dispose()
+    yield from _fresh(pg_database())
 
 
 def _mirror(state: PlanningState, airspace: bool = True) -> CalendarMirror:

@@ -246,18 +246,14 @@ def book(
                     used = _key_used(session.connection(), operator_id, idempotency_key)
                     if not used:
                         snapshot = _read_snapshot(session, state, order, booking_id)
-            found = (
-                _find_by_key(factory, operator_id, idempotency_key)
-                if used and idempotency_key is not None
-                else None
-            )
-            if found is not None:
-                assert idempotency_key is not None
+            if used:
+                assert idempotency_key is not None  # no key is never used
+                found = _find_by_key(factory, operator_id, idempotency_key)
+                if found is None:  # gone between the probe and the load (by hand: never deleted)
+                    last = "idempotency"
+                    continue
                 _same_order(found, order, idempotency_key)
                 return BookResult(found, False, attempt, spent)
-            if used:  # the row went between the probe and the load (by hand: never deleted)
-                last = "idempotency"
-                continue
             lap("read")
             if snapshot is not None:
                 calendar, air = snapshot
